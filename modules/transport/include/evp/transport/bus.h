@@ -32,6 +32,7 @@
 #include "evp/common/channels.h"
 #include "evp/common/counters.h"
 #include "evp/common/log.h"
+#include "evp/common/options.h"
 #include "evp/common/stop_token.h"
 #include "evp/common/time.h"
 #include "evp/transport/validate.h"

@@ -1,0 +1,2 @@
+evp_add_test(transport_test SOURCES bus_test.cc validate_test.cc LINKS evp_transport evp_test_support)
+evp_add_test(transport_multicast_test SOURCES multicast_test.cc LINKS evp_transport evp_test_support)
