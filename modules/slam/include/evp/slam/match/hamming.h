@@ -1,0 +1,34 @@
+#pragma once
+/// Hamming distance between 256-bit ORB descriptors.
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <cstring>
+
+namespace evp::slam {
+
+/// Number of differing bits between two 32-byte descriptors (any alignment).
+inline int HammingDistance(const uint8_t* a, const uint8_t* b) {
+  int dist = 0;
+  for (int w = 0; w < 4; ++w) {
+    uint64_t x, y;
+    std::memcpy(&x, a + 8 * w, 8);
+    std::memcpy(&y, b + 8 * w, 8);
+    dist += __builtin_popcountll(x ^ y);
+  }
+  return dist;
+}
+
+/// Hamming distance between row `row_a` of `a` and row `row_b` of `b` (N x 32 CV_8U each).
+inline int HammingDistance(const cv::Mat& a, int row_a, const cv::Mat& b, int row_b) {
+  return HammingDistance(a.ptr<uint8_t>(row_a), b.ptr<uint8_t>(row_b));
+}
+
+/// Hamming distance between two single-row 1 x 32 CV_8U descriptors (ORB-SLAM's
+/// DescriptorDistance).
+inline int HammingDistance(const cv::Mat& a, const cv::Mat& b) {
+  return HammingDistance(a.ptr<uint8_t>(0), b.ptr<uint8_t>(0));
+}
+
+}  // namespace evp::slam
