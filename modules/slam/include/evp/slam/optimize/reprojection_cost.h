@@ -1,0 +1,46 @@
+#pragma once
+/// Ceres reprojection cost of one observation of a point in a keyframe, analytic Jacobians.
+
+#include <ceres/sized_cost_function.h>
+
+#include <Eigen/Core>
+
+#include "evp/slam/camera/pinhole_intrinsics.h"
+
+namespace evp::slam {
+
+/// residual (2) = sqrt_information * (Project(R(q) * point_in_world + t) - pixel_px).
+/// Parameter blocks (all double):
+///   [0] rotation of cam_from_world as a quaternion in Eigen's storage order (x, y, z, w);
+///       pair it with ceres::EigenQuaternionManifold,
+///   [1] translation of cam_from_world (3),
+///   [2] point_in_world (3).
+/// The rotation is evaluated as R(q) p = (w^2 - |v|^2) p + 2 (v.p) v + 2 w (v x p), i.e. exactly
+/// for unit q, and the Jacobian w.r.t. q is the derivative of that expression in the 4 ambient
+/// coordinates (the manifold projects it to the tangent space). Evaluate returns false when the
+/// point is not in front of the camera (z <= 1e-9), so Ceres rejects such a step.
+class ReprojectionCost final : public ceres::SizedCostFunction<2, 4, 3, 3> {
+ public:
+  /// `sqrt_information` = 1 / sigma_px of the keypoint's pyramid level.
+  ReprojectionCost(const PinholeIntrinsics& intrinsics, const Eigen::Vector2d& pixel_px,
+                   double sqrt_information)
+      : intrinsics_(intrinsics), pixel_px_(pixel_px), sqrt_information_(sqrt_information) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  PinholeIntrinsics intrinsics_;
+  Eigen::Vector2d pixel_px_;
+  double sqrt_information_;
+};
+
+/// Shared kernel of the reprojection costs: residual and, if the pointers are non-null,
+/// d(residual)/d(q) (2x4, row-major), d/d(t) (2x3), d/d(point_in_world) (2x3). Returns false if
+/// the point is not in front of the camera. Used by ReprojectionCost and PoseReprojectionCost.
+bool EvaluateReprojection(const PinholeIntrinsics& intrinsics, const Eigen::Vector2d& pixel_px,
+                          double sqrt_information, const double* q_xyzw, const double* t,
+                          const double* point_in_world, double* residuals, double* jac_q,
+                          double* jac_t, double* jac_point);
+
+}  // namespace evp::slam

@@ -1,0 +1,7 @@
+# One test executable per *_test.cc: slam_<name>.
+file(GLOB EVP_SLAM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
+foreach(src ${EVP_SLAM_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  string(REGEX REPLACE "_test$" "" name ${name})
+  evp_add_test(slam_${name} SOURCES ${src} LINKS evp_slam evp_test_support)
+endforeach()

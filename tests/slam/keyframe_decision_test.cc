@@ -1,0 +1,74 @@
+#include "evp/slam/module/keyframe_decision.h"
+
+#include <gtest/gtest.h>
+
+namespace evp::slam {
+namespace {
+
+KeyFrameDecisionInput Base() {
+  KeyFrameDecisionInput in;
+  in.frames_since_keyframe = 3;
+  in.num_keyframes = 5;
+  in.mapping_idle = true;
+  in.tracked_inliers = 100;
+  in.reference_points = 200;
+  return in;
+}
+
+TEST(KeyFrameDecision, WeakTrackingWithIdleMapperMakesAKeyFrame) {
+  EXPECT_TRUE(ShouldInsertKeyFrame(Base(), KeyFrameDecisionOptions()));
+}
+
+TEST(KeyFrameDecision, StrongTrackingDoesNot) {
+  auto in = Base();
+  in.tracked_inliers = 190;  // >= 0.9 * 200
+  EXPECT_FALSE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions()));
+  in.tracked_inliers = 179;
+  EXPECT_TRUE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions()));
+}
+
+TEST(KeyFrameDecision, TooFewInliersDoesNot) {
+  auto in = Base();
+  in.tracked_inliers = 15;
+  EXPECT_FALSE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions()));
+  in.tracked_inliers = 16;
+  EXPECT_TRUE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions()));
+}
+
+TEST(KeyFrameDecision, BusyMapperDefersAndMinFramesWaits) {
+  auto in = Base();
+  in.mapping_idle = false;
+  EXPECT_FALSE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions()));
+  in.frames_since_keyframe = 50;
+  EXPECT_FALSE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions())) << "monocular: only when idle";
+  KeyFrameDecisionOptions o;
+  o.min_frames = 5;
+  in = Base();
+  EXPECT_FALSE(ShouldInsertKeyFrame(in, o));
+  in.frames_since_keyframe = 5;
+  EXPECT_TRUE(ShouldInsertKeyFrame(in, o));
+}
+
+TEST(KeyFrameDecision, RightAfterRelocalizationWaitsInABigMap) {
+  auto in = Base();
+  in.num_keyframes = 50;
+  in.frames_since_relocalization = 2;
+  EXPECT_FALSE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions()));
+  in.num_keyframes = 5;  // small map: go ahead
+  EXPECT_TRUE(ShouldInsertKeyFrame(in, KeyFrameDecisionOptions()));
+}
+
+TEST(KeyFrameDecision, MinObservationsRelaxedForTinyMap) {
+  KeyFrameDecisionOptions o;
+  EXPECT_EQ(KeyFrameMinObservations(2, o), 2);
+  EXPECT_EQ(KeyFrameMinObservations(3, o), 3);
+}
+
+TEST(KeyFrameDecision, OptionsChecked) {
+  KeyFrameDecisionOptions o;
+  o.reference_ratio = 1.5;
+  EXPECT_THROW(o.Check(), ConfigError);
+}
+
+}  // namespace
+}  // namespace evp::slam
