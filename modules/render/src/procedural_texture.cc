@@ -1,0 +1,98 @@
+#include "evp/render/procedural_texture.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+#include "evp/common/options.h"
+
+namespace evp::render {
+
+void ProceduralTextureOptions::Check() const {
+  EVP_CONFIG_CHECK(size_px >= 64 && size_px <= 8192, "procedural.size_px must be in [64, 8192]");
+  EVP_CONFIG_CHECK(octaves >= 1 && octaves <= 16, "procedural.octaves must be in [1, 16]");
+  EVP_CONFIG_CHECK(persistence > 0.0 && persistence <= 1.0,
+                   "procedural.persistence must be in (0, 1]");
+  EVP_CONFIG_CHECK(row_spacing_px == 0.0 || row_spacing_px >= 2.0,
+                   "procedural.row_spacing_px must be 0 (no rows) or >= 2 px");
+  EVP_CONFIG_CHECK(row_contrast >= 0.0 && row_contrast <= 1.0,
+                   "procedural.row_contrast must be in [0, 1]");
+  EVP_CONFIG_CHECK(std::isfinite(row_angle_deg), "procedural.row_angle_deg must be finite");
+}
+
+namespace {
+
+// Value noise: a random grid of `cells` x `cells` values, smoothly upsampled to `size`.
+cv::Mat NoiseOctave(cv::RNG& rng, int size, int cells) {
+  cv::Mat grid(cells + 1, cells + 1, CV_32F);
+  rng.fill(grid, cv::RNG::UNIFORM, -1.0, 1.0);
+  cv::Mat out;
+  if (cells >= size) {
+    out = grid(cv::Rect(0, 0, size, size)).clone();
+  } else {
+    cv::resize(grid, out, cv::Size(size, size), 0, 0, cv::INTER_CUBIC);
+  }
+  return out;
+}
+
+cv::Mat Field(cv::RNG& rng, const ProceduralTextureOptions& o) {
+  const int n = o.size_px;
+  cv::Mat sum = cv::Mat::zeros(n, n, CV_32F);
+  double amplitude = 1.0, total = 0.0;
+  int cells = 2;
+  for (int k = 0; k < o.octaves && cells <= n; ++k, cells *= 2) {
+    sum += NoiseOctave(rng, n, cells) * amplitude;
+    total += amplitude;
+    amplitude *= o.persistence;
+  }
+  sum /= total;
+  return sum;  // roughly in [-1, 1]
+}
+
+}  // namespace
+
+cv::Mat MakeProceduralTexture(const ProceduralTextureOptions& o, bool color) {
+  o.Check();
+  cv::RNG rng(o.seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull);
+  const int n = o.size_px;
+  cv::Mat soil = Field(rng, o);
+  cv::Mat vegetation = Field(rng, o);
+
+  // Crop rows: a stripe profile across the row direction, its strength varying along the rows
+  // (gaps, uneven growth) through the vegetation field.
+  cv::Mat rows = cv::Mat::zeros(n, n, CV_32F);
+  if (o.row_spacing_px > 0.0) {
+    const double a = o.row_angle_deg * M_PI / 180.0;
+    const double nx = -std::sin(a), ny = std::cos(a);  // normal to the rows
+    for (int v = 0; v < n; ++v) {
+      float* r = rows.ptr<float>(v);
+      const float* g = vegetation.ptr<float>(v);
+      for (int u = 0; u < n; ++u) {
+        const double phase = 2.0 * M_PI * (u * nx + v * ny) / o.row_spacing_px;
+        const double stripe = std::pow(0.5 + 0.5 * std::cos(phase), 3.0);  // narrow bright rows
+        r[u] = static_cast<float>(stripe * (0.6 + 0.4 * g[u]));
+      }
+    }
+  }
+  const float c = static_cast<float>(o.row_contrast);
+  cv::Mat luminance = soil * (1.0f - c) * 0.5f + rows * c;  // about [-0.5, 0.5] + [0, c]
+  luminance = luminance * 150.0f + (128.0f - 40.0f * c);
+
+  cv::Mat out;
+  if (!color) {
+    luminance.convertTo(out, CV_8U);
+    return out;
+  }
+  // Tint: soil brown where rows are weak, green where vegetation is.
+  cv::Mat w = rows * 0.8f + (vegetation + 1.0f) * 0.1f;
+  cv::Mat b = luminance * 0.80f - w * 20.0f, g = luminance * 0.95f + w * 40.0f,
+          r = luminance * 1.05f - w * 25.0f;
+  cv::Mat channels[3];
+  b.convertTo(channels[0], CV_8U);
+  g.convertTo(channels[1], CV_8U);
+  r.convertTo(channels[2], CV_8U);
+  cv::merge(channels, 3, out);
+  return out;
+}
+
+}  // namespace evp::render
