@@ -1,0 +1,138 @@
+// evp-camera: publishes images from a folder, video, V4L2 device or stream on IMAGE.
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "evp/camera/camera_node.h"
+#include "evp/common/log.h"
+#include "evp/common/options.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: evp-camera [options]
+  --config FILE        YAML options (unknown keys are errors); flags below override it
+  --source PATH        folder, video file, /dev/videoN or URL (http://, rtsp://)
+  --source-type T      auto|folder|kitti|tum|euroc|video|v4l2|url (default auto)
+  --loop               start again at the end of a folder or video
+  --fps HZ             publication rate, 0 = as fast as possible (default 30)
+  --width PX --height PX   output size (default 640x380)
+  --colour C           gray|bgr|rgb (default gray)
+  --compression C      jpeg|raw (default jpeg)
+  --jpeg-quality Q     1..100 (default 90)
+  --timestamps T       wall|source (default wall)
+  --max-images N       stop after N images (0 = no limit)
+  --frame-id NAME      header.frame_id (default camera)
+  --lcm-url URL        LCM URL (default $LCM_DEFAULT_URL)
+  --vehicle-id ID      vehicle suffix of the channels
+  --log-level L        trace|debug|info|warn|error
+  --print-config       print the effective config and exit
+Exit status: 0 done (source ended, max images, SIGINT); 1 the source failed while running;
+2 bad options; 3 the source cannot be opened; 4 the bus cannot be opened.
+)";
+
+// Flags taking a value, and where they go in the YAML tree.
+struct Flag {
+  const char* name;
+  const char* section;  // "" = top level
+  const char* key;
+};
+constexpr Flag kFlags[] = {
+    {"--source", "source", "path"},        {"--source-type", "source", "type"},
+    {"--fps", "", "fps"},                  {"--width", "image", "width"},
+    {"--height", "image", "height"},       {"--colour", "image", "colour"},
+    {"--compression", "image", "compression"}, {"--jpeg-quality", "image", "jpeg_quality"},
+    {"--timestamps", "", "timestamps"},    {"--max-images", "", "max_images"},
+    {"--frame-id", "", "frame_id"},        {"--lcm-url", "transport", "lcm_url"},
+    {"--vehicle-id", "transport", "vehicle_id"},
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace evp;
+  std::string config_file;
+  std::string log_level = "info";
+  bool print_only = false;
+  YAML::Node overrides(YAML::NodeType::Map);
+  camera::CameraNodeOptions options;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw ConfigError(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "-h" || a == "--help") {
+        std::cout << kUsage;
+        return 0;
+      } else if (a == "--config") {
+        config_file = value();
+      } else if (a == "--loop") {
+        overrides["source"]["loop"] = true;
+      } else if (a == "--log-level") {
+        log_level = value();
+      } else if (a == "--print-config") {
+        print_only = true;
+      } else {
+        const Flag* flag = nullptr;
+        for (const Flag& f : kFlags) {
+          if (a == f.name) flag = &f;
+        }
+        if (!flag) throw ConfigError("unknown option " + a + " (see --help)");
+        const std::string v = value();
+        if (*flag->section) {
+          overrides[flag->section][flag->key] = v;
+        } else {
+          overrides[flag->key] = v;
+        }
+      }
+    }
+    InitLogging("evp-camera", log_level);
+    YAML::Node node = config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_file);
+    if (!node.IsMap()) throw ConfigError(config_file + ": expected a map");
+    for (const auto& kv : overrides) {
+      const std::string key = kv.first.as<std::string>();
+      if (kv.second.IsMap()) {
+        if (!node[key] || node[key].IsNull()) node[key] = YAML::Node(YAML::NodeType::Map);
+        for (const auto& inner : kv.second) node[key][inner.first.as<std::string>()] = inner.second;
+      } else {
+        node[key] = kv.second;
+      }
+    }
+    ReadOptions(node, "", &options);
+  } catch (const ConfigError& e) {
+    std::cerr << "evp-camera: " << e.what() << "\n";
+    return 2;
+  }
+  std::cout << "# evp-camera effective config\n" << OptionsToYaml(options) << "\n" << std::flush;
+  if (print_only) return 0;
+
+  const StopToken stop = InstallShutdownHandlers();
+  std::unique_ptr<camera::ImageSource> source;
+  try {
+    source = camera::OpenImageSource(options.source);
+  } catch (const std::exception& e) {
+    std::cerr << "evp-camera: cannot open the source: " << e.what() << "\n";
+    return 3;
+  }
+  std::unique_ptr<transport::Bus> bus;
+  try {
+    bus = std::make_unique<transport::Bus>(options.transport);
+  } catch (const std::exception& e) {
+    std::cerr << "evp-camera: " << e.what() << "\n";
+    return 4;
+  }
+  camera::CameraNode node(options, bus.get(), std::move(source));
+  const camera::CameraNode::Result result = node.Run(stop);
+  const int64_t skipped = node.counters().Get("source.skipped");
+  std::cout << "evp-camera: published " << node.images_published() << " images ("
+            << skipped << " skipped)\n"
+            << "images_published: " << node.images_published() << "\n"
+            << std::flush;
+  if (result == camera::CameraNode::Result::kSourceError) {
+    std::cerr << "evp-camera: source failed: " << node.last_error() << "\n";
+    return 1;
+  }
+  return 0;
+}
