@@ -52,15 +52,22 @@ class OrbExtractor {
 
  private:
   void BuildPyramid(const cv::Mat& gray);
+  // Detects, distributes and orients the keypoints of one level (level pixel coordinates).
   void DetectLevel(int level, std::vector<cv::KeyPoint>* keypoints);
+  // Writes the descriptors of `keypoints` (level coordinates) of `level` to rows of `out`.
+  void DescribeLevel(int level, const std::vector<cv::KeyPoint>& keypoints, cv::Mat* out);
 
   OrbOptions options_;
   ScaleLevels scales_;
   std::vector<int> features_per_level_;
-  std::vector<int> umax_;  // half-width of the circular patch per row offset
+  std::vector<int> umax_;              // half-width of the circular patch per row offset
+  std::vector<cv::Point2f> pattern_;   // BRIEF test points, pairs (2i, 2i + 1)
+  int pattern_pad_ = 0;                // border added before blurring, px
   std::vector<cv::Mat> pyramid_;
+  cv::Mat padded_;
   cv::Mat blurred_;
-  std::vector<cv::KeyPoint> cell_buffer_;
+  std::vector<cv::KeyPoint> candidates_;
+  std::vector<cv::KeyPoint> cell_candidates_;
 };
 
 }  // namespace evp::slam

@@ -1,0 +1,125 @@
+#include "evp/slam/match/triangulation_matcher.h"
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <cstdlib>
+
+#include "evp/slam/match/hamming.h"
+#include "evp/slam/match/rotation_histogram.h"
+
+namespace evp::slam {
+namespace {
+
+// An epipole with |z| below this (relative to its norm) lies at infinity: no epipole test.
+constexpr double kEpipoleAtInfinity = 1e-9;
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d s;
+  s << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return s;
+}
+
+}  // namespace
+
+Eigen::Matrix3d FundamentalFromPoses(const Eigen::Matrix3d& r1, const Eigen::Vector3d& t1,
+                                     const Eigen::Matrix3d& r2, const Eigen::Vector3d& t2,
+                                     const Eigen::Matrix3d& k1, const Eigen::Matrix3d& k2) {
+  // cam1_from_cam2: p1 = r12 p2 + t12.
+  const Eigen::Matrix3d r12 = r1 * r2.transpose();
+  const Eigen::Vector3d t12 = t1 - r12 * t2;
+  return k1.inverse().transpose() * Skew(t12) * r12 * k2.inverse();
+}
+
+int SearchForTriangulation(const MatcherOptions& options, const ScaleLevels& scales,
+                           const FeatureView& kf1, const std::vector<bool>& available1,
+                           const FeatureView& kf2, const std::vector<bool>& available2,
+                           const Eigen::Matrix3d& f12,
+                           std::vector<std::pair<int, int>>* matches) {
+  const int n1 = kf1.size(), n2 = kf2.size();
+  if ((!available1.empty() && static_cast<int>(available1.size()) != n1) ||
+      (!available2.empty() && static_cast<int>(available2.size()) != n2)) {
+    std::abort();
+  }
+  matches->clear();
+
+  // Epipole in image 2 (camera 1's centre): the right null vector of F12.
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(f12, Eigen::ComputeFullV);
+  const Eigen::Vector3d e2 = svd.matrixV().col(2);
+  const bool has_epipole = std::abs(e2.z()) > kEpipoleAtInfinity * e2.norm();
+  const double ex = has_epipole ? e2.x() / e2.z() : 0.0;
+  const double ey = has_epipole ? e2.y() / e2.z() : 0.0;
+
+  // Per kf2 keypoint: level-dependent gates, precomputed.
+  std::vector<int> candidates2;
+  std::vector<float> epi_gate2(n2), epipole_gate2(n2);
+  for (int i2 = 0; i2 < n2; ++i2) {
+    if (!available2.empty() && !available2[i2]) continue;
+    const int level = std::clamp(kf2.keypoints[i2].octave, 0, scales.num_levels - 1);
+    candidates2.push_back(i2);
+    epi_gate2[i2] = static_cast<float>(options.triangulation_chi2 * scales.sigma2[level]);
+    const double r = options.triangulation_epipole_min_px * scales.scale[level];
+    epipole_gate2[i2] = static_cast<float>(r * r);
+  }
+
+  std::vector<int> match12(n1, -1), dist12(n1, INT_MAX);
+  std::vector<int> owner2(n2, -1), owner_distance2(n2, INT_MAX);
+  for (int i1 = 0; i1 < n1; ++i1) {
+    if (!available1.empty() && !available1[i1]) continue;
+    const cv::Point2f& p1 = kf1.keypoints[i1].pt;
+    // Epipolar line in image 2: l = x1^T F12.
+    const double a = p1.x * f12(0, 0) + p1.y * f12(1, 0) + f12(2, 0);
+    const double b = p1.x * f12(0, 1) + p1.y * f12(1, 1) + f12(2, 1);
+    const double c = p1.x * f12(0, 2) + p1.y * f12(1, 2) + f12(2, 2);
+    const double norm2 = a * a + b * b;
+    if (!(norm2 > 0.0)) continue;
+    const double inv_norm2 = 1.0 / norm2;
+    int best = INT_MAX, second = INT_MAX, best_i2 = -1;
+    for (int i2 : candidates2) {
+      const cv::Point2f& p2 = kf2.keypoints[i2].pt;
+      const double num = a * p2.x + b * p2.y + c;
+      if (num * num * inv_norm2 >= epi_gate2[i2]) continue;
+      if (has_epipole) {
+        const double dx = p2.x - ex, dy = p2.y - ey;
+        if (dx * dx + dy * dy < epipole_gate2[i2]) continue;
+      }
+      const int d = HammingDistance(kf1.descriptors, i1, kf2.descriptors, i2);
+      if (d < best) {
+        second = best;
+        best = d;
+        best_i2 = i2;
+      } else if (d < second) {
+        second = d;
+      }
+    }
+    if (best_i2 < 0 || best > options.th_low) continue;
+    if (second != INT_MAX && static_cast<double>(best) >= options.triangulation_ratio * second) {
+      continue;
+    }
+    if (owner_distance2[best_i2] <= best) continue;
+    if (owner2[best_i2] >= 0) match12[owner2[best_i2]] = -1;
+    owner2[best_i2] = i1;
+    owner_distance2[best_i2] = best;
+    match12[i1] = best_i2;
+    dist12[i1] = best;
+  }
+
+  if (options.triangulation_check_orientation) {
+    RotationHistogram histogram(options.rotation_bins, options.rotation_min_bin_ratio);
+    for (int i1 = 0; i1 < n1; ++i1) {
+      if (match12[i1] >= 0) {
+        histogram.Add(kf1.keypoints[i1].angle, kf2.keypoints[match12[i1]].angle, i1);
+      }
+    }
+    for (int i1 : histogram.Outliers()) match12[i1] = -1;
+  }
+  for (int i1 = 0; i1 < n1; ++i1) {
+    if (match12[i1] >= 0) matches->emplace_back(i1, match12[i1]);
+  }
+  return static_cast<int>(matches->size());
+}
+
+}  // namespace evp::slam
