@@ -44,7 +44,7 @@ struct Args {
 const std::set<std::string> kCommon = {"gt",          "est",         "gt-format",  "est-format",
                                        "gt-times",    "est-times",   "gt-channel", "est-channel",
                                        "align",       "max-dt",      "offset",     "plot",
-                                       "json",        "title"};
+                                       "json",        "title",       "plot-plane"};
 const std::set<std::string> kRpeOnly = {"delta", "delta-unit", "step"};
 
 Args Parse(const std::vector<std::string>& args) {
@@ -159,8 +159,9 @@ int RunAte(const Args& a, const ReaderRegistry& readers, std::ostream& out) {
     WriteText(a.Get("json"), j.Str());
   }
   if (a.Has("plot")) {
-    WritePng(a.Get("plot"), RenderAteFigure(r, a.Get("title", "ATE: " + a.Get("est") + " vs " +
-                                                                   a.Get("gt"))));
+    WritePng(a.Get("plot"),
+             RenderAteFigure(r, a.Get("title", "ATE: " + a.Get("est") + " vs " + a.Get("gt")),
+                             a.Get("plot-plane", "xy")));
   }
   return kExitOk;
 }
@@ -221,7 +222,7 @@ std::string EvalUsage(const ReaderRegistry& readers) {
          "  evp-eval ate --gt FILE --est FILE [--gt-format F] [--est-format F]\n"
          "               [--gt-times FILE] [--est-times FILE] [--align none|se3|sim3 (se3)]\n"
          "               [--max-dt S (0.01)] [--offset S (0)] [--plot OUT.png] [--json OUT.json]\n"
-         "               [--title TEXT]\n"
+         "               [--title TEXT] [--plot-plane xy|xz|yz (xy)]\n"
          "  evp-eval rpe (the same inputs) [--delta D (10)] [--delta-unit m|s|frames (m)]\n"
          "               [--step N (1; KITTI uses 10)] [--align none|sim3 (none)]\n"
          "formats (--gt-format / --est-format, default tum):\n" +

@@ -158,7 +158,7 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel) {
   };
   // Grid and tick labels.
   const std::vector<double> xt = NiceTicks(xr.lo, xr.hi, std::max(3, plot.width / 110));
-  const std::vector<double> yt = NiceTicks(yr.lo, yr.hi, std::max(3, plot.height / 60));
+  const std::vector<double> yt = NiceTicks(yr.lo, yr.hi, std::max(3, plot.height / 45));
   const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0, ystep = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
   for (double t : xt) {
     const int x = plot.x + int(std::lround(px(t, 0).x));
@@ -194,7 +194,7 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel) {
   tp.Draw(img, panel.title, {plot.x + plot.width / 2, area.y + 8}, title_font, kInk, 0, -1, true);
   tp.Draw(img, panel.x_label, {plot.x + plot.width / 2, plot.y + plot.height + 32}, font, kInk, 0, -1);
   VerticalText(img, panel.y_label, {area.x + 14, plot.y + plot.height / 2}, font, kInk);
-  // Legend, top right inside the plot.
+  // Legend inside the plot, in the corner that hides the fewest data points.
   int entries = 0, width = 0;
   for (const auto& s : panel.series)
     if (!s.label.empty()) {
@@ -203,7 +203,27 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel) {
     }
   if (entries > 0) {
     const int row = 22;
-    const cv::Rect box(plot.x + plot.width - width - 62, plot.y + 8, width + 54, entries * row + 8);
+    const cv::Size size(width + 70, entries * row + 8);
+    const cv::Point corners[4] = {
+        {plot.x + plot.width - size.width - 8, plot.y + 8},
+        {plot.x + 8, plot.y + 8},
+        {plot.x + plot.width - size.width - 8, plot.y + plot.height - size.height - 8},
+        {plot.x + 8, plot.y + plot.height - size.height - 8}};
+    cv::Rect box;
+    long best = -1;
+    for (const cv::Point& c : corners) {
+      const cv::Rect candidate(c, size);
+      long hidden = 0;
+      for (const auto& s : panel.series)
+        for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+          const cv::Point2d p = px(s.x[i], s.y[i]);
+          if (candidate.contains(cv::Point(plot.x + int(p.x), plot.y + int(p.y)))) ++hidden;
+        }
+      if (best < 0 || hidden < best) {
+        best = hidden;
+        box = candidate;
+      }
+    }
     cv::rectangle(img, box, kWhite, cv::FILLED);
     cv::rectangle(img, box, cv::Scalar(200, 200, 200), 1);
     int k = 0;
@@ -238,7 +258,17 @@ void Header(cv::Mat& img, const std::string& title, const std::string& summary) 
 
 }  // namespace
 
-cv::Mat RenderAteFigure(const AteResult& r, const std::string& title) {
+cv::Mat RenderAteFigure(const AteResult& r, const std::string& title, const std::string& plane) {
+  int a0 = 0, a1 = 1;
+  if (plane == "xz") {
+    a1 = 2;
+  } else if (plane == "yz") {
+    a0 = 1;
+    a1 = 2;
+  } else if (plane != "xy") {
+    throw EvalError("plot plane must be xy, xz or yz, not '" + plane + "'");
+  }
+  const char* axis_names[3] = {"x", "y", "z"};
   cv::Mat img(1100, 1700, CV_8UC3, kWhite);
   char summary[512];
   std::snprintf(summary, sizeof(summary),
@@ -262,12 +292,14 @@ cv::Mat RenderAteFigure(const AteResult& r, const std::string& title) {
   const std::string est_label =
       r.align == Alignment::kNone ? "estimate" : "estimate (" + AlignmentName(r.align) + " aligned)";
   PlotPanel xy;
-  xy.title = "Trajectory, top-down";
-  xy.x_label = "x [m]";
-  xy.y_label = "y [m]";
+  const std::vector<double>* gp[3] = {&gx, &gy, &gz};
+  const std::vector<double>* ep[3] = {&ex, &ey, &ez};
+  xy.title = plane == "xy" ? "Trajectory, top-down (x-y)" : "Trajectory, " + plane + " plane";
+  xy.x_label = std::string(axis_names[a0]) + " [m]";
+  xy.y_label = std::string(axis_names[a1]) + " [m]";
   xy.equal_aspect = true;
-  xy.series.push_back(Series(gx, gy, kGtColor, "ground truth", 3));
-  xy.series.push_back(Series(ex, ey, kEstColor, est_label, 2));
+  xy.series.push_back(Series(*gp[a0], *gp[a1], kGtColor, "ground truth", 3));
+  xy.series.push_back(Series(*ep[a0], *ep[a1], kEstColor, est_label, 2));
   xy.series[0].mark_start = true;
   DrawPanel(&img, cv::Rect(10, 80, 800, 700), xy);
 

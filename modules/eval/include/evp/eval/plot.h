@@ -34,8 +34,10 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel);
 std::vector<double> NiceTicks(double lo, double hi, int target);
 
 /// The ATE figure: top-down XY of ground truth and aligned estimate, X/Y/Z against time, and the
-/// error against time, with the figures in a header. `title` names the run.
-cv::Mat RenderAteFigure(const AteResult& result, const std::string& title);
+/// error against time, with the figures in a header. `title` names the run; `plane` (xy, xz or
+/// yz) picks the axes of the map view: xy is top-down in ENU, xz suits KITTI's camera frame.
+cv::Mat RenderAteFigure(const AteResult& result, const std::string& title,
+                        const std::string& plane = "xy");
 
 /// The RPE figure: translation and rotation error of each segment against its start time.
 cv::Mat RenderRpeFigure(const RpeResult& result, const std::string& title);
