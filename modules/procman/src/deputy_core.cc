@@ -87,6 +87,8 @@ std::optional<DeputyCore::CommandView> DeputyCore::Find(const std::string& id) c
   v.actual_runid = it->second.actual_runid;
   v.exit_code = it->second.exit_code;
   v.starts = it->second.starts;
+  v.started_us = it->second.started_us;
+  v.exited_us = it->second.exited_us;
   return v;
 }
 
@@ -250,7 +252,7 @@ void DeputyCore::AddMessage(const std::string& command_id, const std::string& te
   pending_bytes_ += text.size();
 }
 
-void DeputyCore::ReadOutput(Command* c) {
+void DeputyCore::ReadOutput(Command* c, bool drain) {
   if (c->pty_fd < 0) return;
   char buf[4096];
   while (true) {
@@ -258,7 +260,7 @@ void DeputyCore::ReadOutput(Command* c) {
     if (n > 0) {
       std::replace(buf, buf + n, '\0', '?');  // LCM strings end at NUL
       AddMessage(c->cmd.command_id, std::string(buf, static_cast<std::size_t>(n)));
-      if (pending_bytes_ >= static_cast<std::size_t>(options_.output_flush_bytes) && c->pid != 0) {
+      if (!drain && pending_bytes_ >= static_cast<std::size_t>(options_.output_flush_bytes)) {
         return;  // let the caller flush before reading more
       }
       continue;
@@ -302,10 +304,11 @@ bool DeputyCore::Reap() {
         c.orphans.insert(p);
       }
     }
-    ReadOutput(&c);
+    ReadOutput(&c, /*drain=*/true);
     if (c.orphans.empty()) CloseOutput(&c);
     const bool was_stopping = c.stopping;
     const int64_t ran_us = now - c.started_us;
+    c.exited_us = now;
     c.pid = 0;
     c.exit_code = status;
     c.stopping = false;
@@ -362,7 +365,7 @@ void DeputyCore::ReapOrphans() {
       }
     }
     if (c.orphans.empty() && c.pid == 0) {
-      ReadOutput(&c);
+      ReadOutput(&c, /*drain=*/true);
       CloseOutput(&c);
       if (!c.in_orders) {
         it = commands_.erase(it);
@@ -388,8 +391,32 @@ bool DeputyCore::RunTimers() {
       if (c.in_orders && !c.force_quit) changed = Start(&c) || changed;
     }
   }
-  if (now - last_sample_us_ >= options_.sample_period_us) Sample();
+  if (now - last_sample_us_ >= options_.sample_period_us) {
+    Sample();
+  } else if (now - last_tree_scan_us_ >= options_.tree_scan_period_us) {
+    bool any_running = false;
+    for (const auto& [id, c] : commands_) any_running = any_running || c.pid > 0;
+    if (any_running) UpdateTrees(ListProcesses());
+  }
   return changed;
+}
+
+void DeputyCore::UpdateTrees(const std::vector<ProcStat>& procs) {
+  last_tree_scan_us_ = MonotonicUs();
+  std::set<pid_t> alive;
+  for (const ProcStat& p : procs) {
+    if (p.state != 'Z') alive.insert(p.pid);
+  }
+  for (auto& [id, c] : commands_) {
+    if (c.pid == 0) continue;
+    std::set<pid_t> tree = CommandProcesses(c.pid, procs);
+    // Keep known members that are still alive: a descendant that left the session keeps its
+    // place even after its parent exits and it is re-parented.
+    for (pid_t m : c.members) {
+      if (alive.count(m)) tree.insert(m);
+    }
+    c.members = std::move(tree);
+  }
 }
 
 void DeputyCore::Sample() {
@@ -399,9 +426,9 @@ void DeputyCore::Sample() {
   const auto procs = ListProcesses();
   std::map<pid_t, const ProcStat*> by_pid;
   for (const ProcStat& p : procs) by_pid[p.pid] = &p;
+  UpdateTrees(procs);
   for (auto& [id, c] : commands_) {
     if (c.pid == 0) continue;
-    c.members = CommandProcesses(c.pid, procs);
     uint64_t ticks = 0;
     int64_t vsize = 0, rss = 0;
     for (pid_t p : c.members) {
@@ -436,6 +463,9 @@ int64_t DeputyCore::TimeToNextTimerUs(int64_t cap_us) const {
     next = std::min(next, first_pending_us_ + options_.output_flush_us);
   }
   next = std::min(next, last_sample_us_ + options_.sample_period_us);
+  for (const auto& [id, c] : commands_) {
+    if (c.pid > 0) next = std::min(next, last_tree_scan_us_ + options_.tree_scan_period_us);
+  }
   return std::max<int64_t>(0, next - now);
 }
 

@@ -2,6 +2,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <pthread.h>
 #include <pty.h>
 #include <signal.h>
 #include <sys/syscall.h>
@@ -62,16 +63,23 @@ bool SpawnInPty(const ExecLine& line, SpawnedChild* child, std::string* error) {
   ws.ws_row = 24;
   ws.ws_col = 160;
   int master = -1;
+  // Block every signal across the fork so that no handler of ours runs in the child before it
+  // has reset the dispositions (a handler there would act for the deputy).
+  sigset_t all, saved;
+  sigfillset(&all);
+  pthread_sigmask(SIG_SETMASK, &all, &saved);
   const pid_t pid = forkpty(&master, nullptr, &tio, &ws);
   if (pid < 0) {
-    *error = std::string("forkpty: ") + std::strerror(errno);
+    const int err = errno;
+    pthread_sigmask(SIG_SETMASK, &saved, nullptr);
+    *error = std::string("forkpty: ") + std::strerror(err);
     return false;
   }
   if (pid == 0) {
+    for (int sig = 1; sig < NSIG; ++sig) signal(sig, SIG_DFL);
     sigset_t none;
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, nullptr);
-    for (int sig = 1; sig < NSIG; ++sig) signal(sig, SIG_DFL);
     syscall(SYS_close_range, 3U, ~0U, 0U);
     int err = ENOENT;
     for (const std::string& c : candidates) {
@@ -84,6 +92,7 @@ bool SpawnInPty(const ExecLine& line, SpawnedChild* child, std::string* error) {
     r = write(2, "\n", 1);
     _exit(127);
   }
+  pthread_sigmask(SIG_SETMASK, &saved, nullptr);
   fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
   fcntl(master, F_SETFD, FD_CLOEXEC);
   child->pid = pid;

@@ -231,7 +231,9 @@ bool ScriptRunner::Step(SheriffCore* core, int64_t now_us) {
       if (!core->Meets(a.target, a.name, a.wait)) return false;
       waiting_ = false;
       ++pc_;
-      wait_until_us_ = std::max(now_us, wait_until_us_ + min_gap_after_wait_us);
+      if (pc_ < actions_.size()) {
+        wait_until_us_ = std::max(now_us, wait_until_us_ + min_gap_after_wait_us);
+      }
       progress_ += "script \"" + name_ + "\": done: " + DescribeAction(a) + "\n";
       continue;
     }

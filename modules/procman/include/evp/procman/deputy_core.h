@@ -33,6 +33,9 @@ struct DeputyCoreOptions {
   int64_t output_flush_us = 10000;     ///< flush output at least this often, microseconds
   int64_t max_orders_age_us = 60000000;  ///< older orders are ignored (clocks disagree)
   int64_t sample_period_us = 1000000;  ///< CPU/memory sampling period, microseconds
+  /// How often the process trees of running commands are rescanned, so that descendants that
+  /// left the command's session are still known (and killed) when the main child exits.
+  int64_t tree_scan_period_us = 250000;
   /// Reap exited children that are no command's main process (set when the deputy is a child
   /// subreaper and inherits orphans). Leave false in a process that has other children.
   bool reap_strays = false;
@@ -83,6 +86,8 @@ class DeputyCore {
     int32_t actual_runid = 0;
     int32_t exit_code = 0;
     int starts = 0;  ///< how many times a process was started for this command
+    int64_t started_us = 0;  ///< monotonic time of the last start
+    int64_t exited_us = 0;   ///< monotonic time the last run was reaped
   };
   std::optional<CommandView> Find(const std::string& command_id) const;
   std::vector<std::string> CommandIds() const;
@@ -104,6 +109,7 @@ class DeputyCore {
     int64_t respawn_at_us = 0;      // 0 = no respawn scheduled (monotonic)
     int64_t respawn_delay_us = 0;
     int64_t started_us = 0;
+    int64_t exited_us = 0;
     int starts = 0;
     std::set<pid_t> members;        // last known process tree
     std::set<pid_t> orphans;        // killed descendants left to reap (if they are ours)
@@ -117,11 +123,14 @@ class DeputyCore {
   bool Decide(Command* c);
   bool Start(Command* c);
   void Stop(Command* c, int64_t kill_after_us);
-  void ReadOutput(Command* c);
+  /// Reads what the child wrote; stops once a flush is due unless `drain` (the child is gone:
+  /// read everything before closing).
+  void ReadOutput(Command* c, bool drain = false);
   void CloseOutput(Command* c);
   bool Reap();
   bool RunTimers();
   void Sample();
+  void UpdateTrees(const std::vector<ProcStat>& procs);
   void ReapOrphans();
   void ReapStrays();
 
@@ -131,6 +140,7 @@ class DeputyCore {
   std::size_t pending_bytes_ = 0;
   int64_t first_pending_us_ = 0;
   int64_t last_sample_us_ = 0;
+  int64_t last_tree_scan_us_ = 0;
   HostSampler host_;
   HostStats host_stats_;
 };

@@ -22,7 +22,7 @@ struct SheriffOptions {
   OnScriptComplete on_script_complete = OnScriptComplete::kDefault;  ///< default: exit if headless
   std::string lcm_url;             ///< "" = $LCM_DEFAULT_URL or LCM's default
   std::string deputy_program;      ///< for -l; "" = evp-deputy next to this program, else PATH
-  int64_t listen_before_orders_us = 1100000;  ///< hear deputies and other sheriffs first
+  int64_t listen_before_orders_us = 1500000;  ///< hear deputies and other sheriffs first
   int64_t orders_period_us = 1000000;         ///< PM_ORDERS period
 };
 

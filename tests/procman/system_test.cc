@@ -1,0 +1,163 @@
+// evp-deputy and evp-sheriff as programs over LCM multicast, inside a private network
+// namespace (loopback only): scripts, stop-all, lone-ranger mode, duplicate deputies, a second
+// sheriff, and deputy shutdown.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <string>
+
+#include "support/netns.h"
+#include "test_processes.h"
+
+namespace evp::procman::test {
+namespace {
+
+// Marker arguments no other test uses, to find our processes in /proc.
+std::string Config(const std::string& dir, const std::string& deputy) {
+  return "group \"g\" {\n"
+         "  cmd \"sleeper\" { deputy = \"" + deputy + "\"; exec = \"sleep 3141\"; }\n"
+         "  cmd \"tree\" { deputy = \"" + deputy + "\"; exec = \"bash -c 'sleep 3142 & sleep 3143'\"; }\n"
+         "  cmd \"stubborn\" { deputy = \"" + deputy + "\"; exec = \"bash -c 'trap \\\"\\\" INT; sleep 3144; true'\"; stop_time_allowed = 1; }\n"
+         "}\n"
+         "cmd \"writer\" { deputy = \"" + deputy + "\"; exec = \"bash -c 'echo written-by-procman > " + dir + "/out.txt'\"; }\n"
+         "script \"go\" {\n"
+         "  start group \"g\" wait \"running\";\n"
+         "  start cmd \"writer\" wait \"stopped\";\n"
+         "}\n"
+         "script \"stop-all\" { stop everything wait \"stopped\"; }\n"
+         "script \"hold\" { start cmd \"sleeper\" wait \"running\"; wait cmd \"sleeper\" status \"stopped\"; }\n";
+}
+
+int CountMarkers() {
+  int n = 0;
+  for (const char* m : {"sleep 3141", "sleep 3142", "sleep 3143", "sleep 3144",
+                        "bash -c sleep 3142", "bash -c trap"}) {
+    n += static_cast<int>(FindProcesses(m).size());
+  }
+  return n;
+}
+
+class SystemTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = MakeTempDir();
+    config_ = dir_ + "/test.pmd";
+    WriteFile(config_, Config(dir_, "localhost"));
+    setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0", 1);
+  }
+  void TearDown() override {
+    Eventually([] { return CountMarkers() == 0; }, 3000);
+    EXPECT_EQ(CountMarkers(), 0) << "processes left behind";
+  }
+  std::string Deputy() const { return BinDir() + "/evp-deputy"; }
+  std::string Sheriff() const { return BinDir() + "/evp-sheriff"; }
+  std::string dir_;
+  std::string config_;
+};
+
+TEST_F(SystemTest, ScriptRunsToCompletionAndStopAllLeavesNoProcess) {
+  EVP_REQUIRE_NETNS();
+  ChildProcess deputy({Deputy(), "-i", "localhost"}, dir_ + "/deputy.log");
+  ASSERT_TRUE(deputy.WaitForOutput("ready", 5000)) << deputy.Output();
+  ChildProcess go({Sheriff(), "-n", config_, "go"}, dir_ + "/go.log");
+  ASSERT_EQ(go.ExitCode(20000), 0) << go.Output();
+  EXPECT_EQ(ReadFile(dir_ + "/out.txt"), "written-by-procman\n");
+  const std::string out = go.Output();
+  EXPECT_NE(out.find("[localhost] sleeper: Running"), std::string::npos) << out;
+  EXPECT_NE(out.find("[localhost] writer: Stopped (OK)"), std::string::npos) << out;
+  EXPECT_NE(out.find("script \"go\" finished"), std::string::npos) << out;
+  // The commands outlive the sheriff.
+  EXPECT_EQ(FindProcesses("sleep 3141").size(), 1u);
+  EXPECT_EQ(FindProcesses("sleep 3142").size(), 1u);
+  EXPECT_EQ(FindProcesses("sleep 3144").size(), 1u);
+  // A new sheriff adopts them (no restart) and stops them all.
+  const pid_t sleeper = FindProcesses("sleep 3141")[0];
+  ChildProcess stop({Sheriff(), "-n", config_, "--script", "stop-all"}, dir_ + "/stop.log");
+  ASSERT_EQ(stop.ExitCode(20000), 0) << stop.Output();
+  const std::string so = stop.Output();
+  EXPECT_NE(so.find("[localhost] sleeper: Running (pid " + std::to_string(sleeper) + ")"),
+            std::string::npos) << so;
+  EXPECT_NE(so.find("[localhost] stubborn: Stopped (OK)"), std::string::npos) << so;
+  EXPECT_EQ(CountMarkers(), 0);
+  deputy.Signal(SIGTERM);
+  EXPECT_EQ(deputy.ExitCode(5000), 0) << deputy.Output();
+}
+
+TEST_F(SystemTest, LoneRangerRunsItsOwnDeputyAndStopsItsCommandsOnExit) {
+  EVP_REQUIRE_NETNS();
+  ChildProcess go({Sheriff(), "-l", "-n", "--on-script-complete", "exit", config_, "go"},
+                  dir_ + "/go.log");
+  ASSERT_EQ(go.ExitCode(25000), 0) << go.Output();
+  EXPECT_EQ(ReadFile(dir_ + "/out.txt"), "written-by-procman\n");
+  EXPECT_NE(go.Output().find("deputy 'localhost' found"), std::string::npos) << go.Output();
+  EXPECT_EQ(CountMarkers(), 0);  // the local deputy took its commands with it
+  EXPECT_TRUE(FindProcesses(BinDir() + "/evp-deputy -i localhost").empty());
+}
+
+TEST_F(SystemTest, DuplicateDeputyExitsWithCode2) {
+  EVP_REQUIRE_NETNS();
+  ChildProcess first({Deputy(), "--id", "twin"}, dir_ + "/first.log");
+  ASSERT_TRUE(first.WaitForOutput("ready", 5000));
+  ChildProcess second({Deputy(), "--id", "twin"}, dir_ + "/second.log");
+  EXPECT_EQ(second.ExitCode(5000), 2) << second.Output();
+  EXPECT_NE(second.Output().find("another deputy"), std::string::npos);
+  EXPECT_EQ(first.ExitCode(0), -2);  // still running
+  first.Signal(SIGINT);
+  EXPECT_EQ(first.ExitCode(5000), 0);
+}
+
+TEST_F(SystemTest, SecondSheriffBecomesObserver) {
+  EVP_REQUIRE_NETNS();
+  ChildProcess deputy({Deputy(), "-i", "localhost"}, dir_ + "/deputy.log");
+  ASSERT_TRUE(deputy.WaitForOutput("ready", 5000));
+  ChildProcess first({Sheriff(), "-n", config_, "hold"}, dir_ + "/first.log");
+  ASSERT_TRUE(first.WaitForOutput("sleeper: Running", 10000)) << first.Output();
+  ChildProcess second({Sheriff(), "-n", config_, "go"}, dir_ + "/second.log");
+  EXPECT_EQ(second.ExitCode(10000), 0) << second.Output();
+  EXPECT_NE(second.Output().find("another sheriff"), std::string::npos) << second.Output();
+  EXPECT_NE(second.Output().find("abandoned"), std::string::npos) << second.Output();
+  EXPECT_TRUE(FindProcesses("sleep 3142").empty());  // the second one never gave an order
+  EXPECT_EQ(first.Output().find("another sheriff"), std::string::npos) << first.Output();
+  first.Signal(SIGINT);
+  EXPECT_EQ(first.ExitCode(5000), 0);
+  ChildProcess stop({Sheriff(), "-n", config_, "stop-all"}, dir_ + "/stop.log");
+  EXPECT_EQ(stop.ExitCode(20000), 0) << stop.Output();
+  deputy.Signal(SIGINT);
+  EXPECT_EQ(deputy.ExitCode(5000), 0);
+}
+
+TEST_F(SystemTest, DeputyStopsEverythingOnSigquitWithinOneSecond) {
+  EVP_REQUIRE_NETNS();
+  ChildProcess deputy({Deputy(), "-i", "localhost", "-v", "-l", dir_ + "/deputy-file.log"},
+                      dir_ + "/deputy.log");
+  ChildProcess go({Sheriff(), "-n", config_, "go"}, dir_ + "/go.log");
+  ASSERT_EQ(go.ExitCode(20000), 0) << go.Output();
+  ASSERT_EQ(FindProcesses("sleep 3144").size(), 1u);  // ignores SIGINT
+  const auto t0 = std::chrono::steady_clock::now();
+  deputy.Signal(SIGQUIT);
+  EXPECT_EQ(deputy.ExitCode(5000), 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(2500));
+  EXPECT_EQ(CountMarkers(), 0);
+  EXPECT_NE(ReadFile(dir_ + "/deputy-file.log").find("stopping every command"), std::string::npos);
+}
+
+TEST_F(SystemTest, CommandLineErrors) {
+  ChildProcess nogui({Sheriff(), "-n", config_}, dir_ + "/a.log");
+  EXPECT_EQ(nogui.ExitCode(5000), 1);
+  EXPECT_NE(nogui.Output().find("needs a script"), std::string::npos);
+  ChildProcess noscript({Sheriff(), "-n", config_, "absent"}, dir_ + "/b.log");
+  EXPECT_EQ(noscript.ExitCode(5000), 1);
+  EXPECT_NE(noscript.Output().find("no script \"absent\""), std::string::npos);
+  WriteFile(dir_ + "/bad.pmd", "cmd \"x\" {\n  exec = \"a\"\n}\n");
+  ChildProcess bad({Sheriff(), "-n", dir_ + "/bad.pmd", "go"}, dir_ + "/c.log");
+  EXPECT_EQ(bad.ExitCode(5000), 1);
+  EXPECT_NE(bad.Output().find("bad.pmd:3:1: expected ';'"), std::string::npos) << bad.Output();
+  ChildProcess help({Deputy(), "--help"}, dir_ + "/d.log");
+  EXPECT_EQ(help.ExitCode(5000), 0);
+  EXPECT_NE(help.Output().find("--lcmurl"), std::string::npos);
+  ChildProcess wrong({Deputy(), "--bogus"}, dir_ + "/e.log");
+  EXPECT_EQ(wrong.ExitCode(5000), 1);
+}
+
+}  // namespace
+}  // namespace evp::procman::test
