@@ -3,6 +3,7 @@
 // sheriff, and deputy shutdown.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 
 #include <string>
 
@@ -139,6 +140,33 @@ TEST_F(SystemTest, DeputyStopsEverythingOnSigquitWithinOneSecond) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(2500));
   EXPECT_EQ(CountMarkers(), 0);
   EXPECT_NE(ReadFile(dir_ + "/deputy-file.log").find("stopping every command"), std::string::npos);
+}
+
+// procman/evp-local.pmd on one host with -l, with stand-ins for the EVP programs on PATH.
+TEST_F(SystemTest, LocalProjectConfigSimMissionWithLoneRanger) {
+  EVP_REQUIRE_NETNS();
+  const char* src = std::getenv("EVP_SOURCE_DIR");
+  ASSERT_NE(src, nullptr);
+  const std::string fake_bin = dir_ + "/bin";
+  mkdir(fake_bin.c_str(), 0755);
+  WriteFakeEvpPrograms(fake_bin);
+  setenv("EVP_PM_TEST_DIR", dir_.c_str(), 1);
+  const std::string old_path = std::getenv("PATH");
+  setenv("PATH", (fake_bin + ":" + old_path).c_str(), 1);
+  ChildProcess go({Sheriff(), "-l", "-n", std::string(src) + "/procman/evp-local.pmd",
+                   "sim-mission"}, dir_ + "/go.log");
+  setenv("PATH", old_path.c_str(), 1);
+  ASSERT_EQ(go.ExitCode(40000), 0) << go.Output();
+  EXPECT_EQ(ReadFile(dir_ + "/mission.done"), "done\n") << go.Output();
+  const std::string out = go.Output();
+  for (const char* id : {"camera", "flight", "slam", "recorder"}) {
+    EXPECT_NE(out.find(std::string("[localhost] ") + id + ": Running"), std::string::npos) << id;
+  }
+  EXPECT_EQ(out.find("Stopped (Error)"), std::string::npos) << out;
+  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "evp-mission"}) {
+    EXPECT_EQ(ReadFile(dir_ + "/" + name + ".args").rfind("--config config/", 0), 0u) << name;
+    EXPECT_TRUE(FindProcesses("/bin/bash " + fake_bin + "/" + name).empty()) << name;
+  }
 }
 
 TEST_F(SystemTest, CommandLineErrors) {

@@ -4,6 +4,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -150,6 +151,36 @@ bool Eventually(Pred pred, int timeout_ms) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return true;
+}
+
+}  // namespace evp::procman::test
+
+namespace evp::procman::test {
+
+/// Writes stand-ins for the EVP programs the project configs name (evp-camera, evp-flight,
+/// evp-slam, evp-record, evp-mission) into `dir`, for testing the configs' orchestration before
+/// the real programs run under procman. Each logs its arguments to $EVP_PM_TEST_DIR/<name>.args;
+/// the long-running ones run until SIGINT/SIGTERM and then exit 0; evp-mission "flies" for
+/// 1 s and writes $EVP_PM_TEST_DIR/mission.done.
+inline void WriteFakeEvpPrograms(const std::string& dir) {
+  const char* long_running[] = {"evp-camera", "evp-flight", "evp-slam", "evp-record"};
+  for (const char* name : long_running) {
+    const std::string path = dir + "/" + name;
+    WriteFile(path,
+              "#!/bin/bash\n"
+              "echo \"$@\" >> \"$EVP_PM_TEST_DIR/" + std::string(name) + ".args\"\n"
+              "trap 'echo stopping; exit 0' INT TERM\n"
+              "echo running\n"
+              "while :; do sleep 0.1; done\n");
+    chmod(path.c_str(), 0755);
+  }
+  const std::string mission = dir + "/evp-mission";
+  WriteFile(mission,
+            "#!/bin/bash\n"
+            "echo \"$@\" >> \"$EVP_PM_TEST_DIR/evp-mission.args\"\n"
+            "sleep 1\n"
+            "echo done > \"$EVP_PM_TEST_DIR/mission.done\"\n");
+  chmod(mission.c_str(), 0755);
 }
 
 }  // namespace evp::procman::test

@@ -5,7 +5,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <string>
+#include <vector>
 
 #include "support/netns.h"
 #include "test_processes.h"
@@ -20,6 +23,18 @@ ino_t NetnsOf(pid_t pid) {
   struct stat st {};
   if (stat(("/proc/" + std::to_string(pid) + "/ns/net").c_str(), &st) != 0) return 0;
   return st.st_ino;
+}
+
+/// The processes in a named namespace (ip netns pids), sorted.
+std::vector<pid_t> NetnsPids(const std::string& name) {
+  std::vector<pid_t> pids;
+  FILE* f = popen(("ip netns pids " + name).c_str(), "r");
+  if (!f) return pids;
+  int pid = 0;
+  while (std::fscanf(f, "%d", &pid) == 1) pids.push_back(pid);
+  pclose(f);
+  std::sort(pids.begin(), pids.end());
+  return pids;
 }
 
 ino_t NetnsNamed(const std::string& name) {
@@ -86,6 +101,76 @@ TEST(TwoHosts, SheriffOnBaseRunsScriptsOnDroneAndBase) {
   base.Signal(SIGTERM);
   EXPECT_EQ(drone.ExitCode(5000), 0) << drone.Output();
   EXPECT_EQ(base.ExitCode(5000), 0) << base.Output();
+}
+
+}  // namespace
+}  // namespace evp::procman::test
+
+namespace evp::procman::test {
+namespace {
+
+// procman/evp.pmd itself across two hosts, with stand-ins for the EVP programs on the
+// deputies' PATH (the full-system run needs the real programs).
+TEST(TwoHosts, ProjectConfigSimMissionAndStopAll) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root for ip netns";
+  const char* src = std::getenv("EVP_SOURCE_DIR");
+  ASSERT_NE(src, nullptr);
+  evp::test::ScopedNetns drone_ns("evp-pm-drone");
+  evp::test::ScopedNetns base_ns("evp-pm-base");
+  ASSERT_TRUE(drone_ns.ok() && base_ns.ok());
+  ASSERT_TRUE(evp::test::ConnectVeth(drone_ns, base_ns));
+  const std::string dir = MakeTempDir();
+  const std::string fake_bin = dir + "/bin";
+  mkdir(fake_bin.c_str(), 0755);
+  WriteFakeEvpPrograms(fake_bin);
+  setenv("EVP_PM_TEST_DIR", dir.c_str(), 1);
+  setenv("PATH", (fake_bin + ":" + std::getenv("PATH")).c_str(), 1);
+  const std::string bin = BinDir();
+  const std::string config = std::string(src) + "/procman/evp.pmd";
+  ChildProcess drone({"ip", "netns", "exec", drone_ns.name(), bin + "/evp-deputy", "-i", "drone",
+                      "-u", kUrl}, dir + "/drone.log");
+  ChildProcess base({"ip", "netns", "exec", base_ns.name(), bin + "/evp-deputy", "-i", "base",
+                     "-u", kUrl}, dir + "/base.log");
+  ASSERT_TRUE(drone.WaitForOutput("ready", 5000)) << drone.Output();
+  ASSERT_TRUE(base.WaitForOutput("ready", 5000)) << base.Output();
+  ChildProcess mission({"ip", "netns", "exec", base_ns.name(), bin + "/evp-sheriff", "-n", "-u",
+                        kUrl, config, "sim-mission"}, dir + "/mission.log");
+  ASSERT_EQ(mission.ExitCode(40000), 0) << mission.Output();
+  EXPECT_EQ(ReadFile(dir + "/mission.done"), "done\n") << mission.Output();
+  EXPECT_NE(mission.Output().find("[base] mission: Stopped (OK)"), std::string::npos);
+  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "evp-mission"}) {
+    EXPECT_EQ(ReadFile(dir + "/" + name + ".args").rfind("--config config/", 0), 0u) << name;
+  }
+  auto running = [&](const char* name) { return FindProcesses("/bin/bash " + fake_bin + "/" + name); };
+  for (const char* name : {"evp-camera", "evp-flight"}) {
+    ASSERT_EQ(running(name).size(), 1u) << name;
+    EXPECT_EQ(NetnsOf(running(name)[0]), NetnsNamed(drone_ns.name())) << name;
+  }
+  for (const char* name : {"evp-slam", "evp-record"}) {
+    ASSERT_EQ(running(name).size(), 1u) << name;
+    EXPECT_EQ(NetnsOf(running(name)[0]), NetnsNamed(base_ns.name())) << name;
+  }
+  // SLAM crashes mid-flight: the base deputy respawns it (auto_respawn).
+  const pid_t slam = running("evp-slam")[0];
+  kill(slam, SIGKILL);
+  EXPECT_TRUE(Eventually([&] {
+    auto now = running("evp-slam");
+    return now.size() == 1 && now[0] != slam;
+  }, 3000));
+  ChildProcess stop({"ip", "netns", "exec", base_ns.name(), bin + "/evp-sheriff", "-n", "-u", kUrl,
+                     config, "stop-all"}, dir + "/stop.log");
+  ASSERT_EQ(stop.ExitCode(40000), 0) << stop.Output();
+  EXPECT_EQ(stop.Output().find("Stopped (Error)"), std::string::npos) << stop.Output();
+  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "evp-mission"}) {
+    EXPECT_TRUE(running(name).empty()) << name;
+  }
+  // Only the deputies are left in the namespaces.
+  EXPECT_EQ(NetnsPids(drone_ns.name()), std::vector<pid_t>{drone.pid()});
+  EXPECT_EQ(NetnsPids(base_ns.name()), std::vector<pid_t>{base.pid()});
+  drone.Signal(SIGTERM);
+  base.Signal(SIGTERM);
+  EXPECT_EQ(drone.ExitCode(5000), 0);
+  EXPECT_EQ(base.ExitCode(5000), 0);
 }
 
 }  // namespace
