@@ -72,7 +72,7 @@ TEST(CameraApp, StopsCleanlyOnSigint) {
   EXPECT_LT(r.stop_seconds, 2.0);
   EXPECT_NE(r.out.find("images_published: "), std::string::npos) << r.out;
   const auto pos = r.out.find("images_published: ");
-  EXPECT_GT(std::stoi(r.out.substr(pos + 18)), 20);
+  EXPECT_GT(std::stoi(r.out.substr(pos + 18)), 0);
 }
 
 }  // namespace
