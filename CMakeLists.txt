@@ -33,7 +33,7 @@ add_subdirectory(lcmtypes)
 add_subdirectory(tests/support)
 
 # Modules in dependency order. Each modules/X has its library, its programs, and tests/X its tests.
-set(EVP_MODULES common transport render camera record slam eval flight procman gui)
+set(EVP_MODULES common transport render camera camera_sim record slam eval flight procman gui)
 foreach(m ${EVP_MODULES})
   if(EVP_ONLY AND NOT m IN_LIST EVP_ONLY)
     continue()
