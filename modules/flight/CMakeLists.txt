@@ -4,3 +4,12 @@ evp_add_library(evp_flight
   SOURCES src/quad_model.cc src/wind.cc src/sensors.cc src/trajectory.cc src/controller.cc
           src/nav_filter.cc src/mission.cc src/flight_sim.cc
   LINKS evp_common Eigen3::Eigen)
+
+# evp_flight_node: the simulated drone on the bus (TELEMETRY, GROUND_TRUTH, MISSION_CMD, POSE),
+# and the base-station command client.
+evp_add_library(evp_flight_node
+  SOURCES node/msg_convert.cc node/flight_node.cc node/mission_client.cc
+  LINKS evp_flight evp_transport)
+
+evp_add_app(evp-flight SOURCES apps/evp_flight_main.cc LINKS evp_flight_node)
+evp_add_app(evp-mission SOURCES apps/evp_mission_main.cc LINKS evp_flight_node)

@@ -140,7 +140,7 @@ enum CommandType : int {
 struct LinkSpec {
   double max_image_rate_hz = 0;  ///< not used by the flight
   double pose_timeout_s = 0.5;   ///< replaces failsafe.pose_max_age_s
-  double telemetry_rate_hz = 50; ///< read by the node
+  double telemetry_rate_hz = 0;  ///< read by the node; 0 = the node's default
 };
 
 /// One command from the base station.

@@ -1,0 +1,137 @@
+// evp-mission: sends one MISSION_CMD and waits for its acknowledgement.
+#include <iostream>
+#include <string>
+
+#include "evp/common/log.h"
+#include "evp/common/options.h"
+#include "evp/common/stop_token.h"
+#include "evp/common/time.h"
+#include "evp/flight/mission_client.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: evp-mission [options] COMMAND [MISSION.yaml]
+COMMAND: configure MISSION.yaml | start | stop | resume | enable-estimation |
+         disable-estimation | reset-slam | return | land
+  --pose-timeout S     configure: also send link settings (pose timeout, seconds)
+  --telemetry-rate HZ  configure: link telemetry rate (with --pose-timeout; 0 = unchanged)
+  --max-image-rate HZ  configure: link image rate (with --pose-timeout; 0 = camera fps)
+  --from NODE          whose acknowledgement to wait for (default evp-flight; reset-slam:
+                       evp-slam; "any" = the first node that answers)
+  --timeout S          give up after S seconds (default 5)
+  --retry S            retransmit every S seconds with the same command_id (default 0.5)
+  --lcm-url URL        LCM URL (default $LCM_DEFAULT_URL)
+  --vehicle-id ID      vehicle suffix of the channels
+Prints "accepted" or "refused: <reason>". Exit status: 0 accepted, 1 refused, 2 no
+acknowledgement in time, 3 bad arguments or mission file, 4 the bus cannot be opened.
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace evp;
+  transport::TransportOptions transport;
+  std::string command, mission_file, from;
+  double timeout_s = 5.0, retry_s = 0.5;
+  std::optional<flight::LinkSpec> link;
+  flight::MissionSpec mission;
+  int type = 0;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw ConfigError(a + " needs a value");
+        return argv[++i];
+      };
+      auto number = [&]() {
+        const std::string v = value();
+        try {
+          return std::stod(v);
+        } catch (const std::exception&) {
+          throw ConfigError(a + ": not a number: '" + v + "'");
+        }
+      };
+      if (a == "-h" || a == "--help") {
+        std::cout << kUsage;
+        return 0;
+      } else if (a == "--pose-timeout") {
+        if (!link) link = flight::LinkSpec{};
+        link->pose_timeout_s = number();
+      } else if (a == "--telemetry-rate") {
+        if (!link) link = flight::LinkSpec{};
+        link->telemetry_rate_hz = number();
+      } else if (a == "--max-image-rate") {
+        if (!link) link = flight::LinkSpec{};
+        link->max_image_rate_hz = number();
+      } else if (a == "--from") {
+        from = value();
+      } else if (a == "--timeout") {
+        timeout_s = number();
+      } else if (a == "--retry") {
+        retry_s = number();
+      } else if (a == "--lcm-url") {
+        transport.lcm_url = value();
+      } else if (a == "--vehicle-id") {
+        transport.vehicle_id = value();
+      } else if (!a.empty() && a[0] == '-') {
+        throw ConfigError("unknown option " + a + " (see --help)");
+      } else if (command.empty()) {
+        command = a;
+      } else if (mission_file.empty()) {
+        mission_file = a;
+      } else {
+        throw ConfigError("unexpected argument " + a);
+      }
+    }
+    if (command.empty()) throw ConfigError("no command (see --help)");
+    const std::optional<int> t = flight::CommandTypeFromName(command);
+    if (!t) throw ConfigError("unknown command '" + command + "' (see --help)");
+    type = *t;
+    if (type == evp::mission_cmd_t::TYPE_CONFIGURE) {
+      if (mission_file.empty()) throw ConfigError("configure needs a mission file");
+      // Read strictly (unknown keys are errors) but let the drone judge the values, so that a
+      // refusal with its reason comes back from the receiver.
+      detail::Reader r(LoadYamlFile(mission_file), "");
+      mission.Fields(r);
+      r.Finish();
+    } else if (!mission_file.empty()) {
+      throw ConfigError(command + " takes no file");
+    } else if (link) {
+      throw ConfigError("link settings only with configure");
+    }
+    if (from.empty()) from = type == evp::mission_cmd_t::TYPE_RESET_SLAM ? "evp-slam" : "evp-flight";
+    EVP_CONFIG_CHECK(timeout_s > 0 && retry_s > 0, "--timeout and --retry must be > 0");
+    InitLogging("evp-mission", "warn");
+  } catch (const ConfigError& e) {
+    std::cerr << "evp-mission: " << e.what() << "\n";
+    return 3;
+  }
+  const StopToken stop = InstallShutdownHandlers();
+  std::unique_ptr<transport::Bus> bus;
+  try {
+    bus = std::make_unique<transport::Bus>(transport);
+  } catch (const std::exception& e) {
+    std::cerr << "evp-mission: " << e.what() << "\n";
+    return 4;
+  }
+  flight::MissionClient client(bus.get());
+  const int64_t id = WallTimeUs();  // unique per sender, > 0
+  const bool configure = type == evp::mission_cmd_t::TYPE_CONFIGURE;
+  const evp::mission_cmd_t cmd = flight::MakeCommand(id, type, configure ? &mission : nullptr,
+                                                     configure && link ? &*link : nullptr, id);
+  const flight::AckResult r = client.SendAndWait(cmd, from, timeout_s, retry_s, stop);
+  switch (r.status) {
+    case flight::AckResult::kAccepted:
+      std::cout << command << " (command " << id << "): accepted by " << r.node << "\n";
+      return 0;
+    case flight::AckResult::kRefused:
+      std::cout << command << " (command " << id << "): refused by " << r.node << ": " << r.reason
+                << "\n";
+      return 1;
+    case flight::AckResult::kTimeout:
+      break;
+  }
+  std::cout << command << " (command " << id << "): no acknowledgement from " << from << " within "
+            << timeout_s << " s (" << r.sends << " sends)\n";
+  return 2;
+}
