@@ -81,6 +81,22 @@ std::shared_ptr<const GroundTexture> GroundTexture::Build(cv::Mat image,
     cv::pyrDown(prev, next);
     t->levels_.push_back(next);
   }
+  for (const cv::Mat& level : t->levels_) {
+    cv::Mat padded;
+    cv::copyMakeBorder(level, padded, kPadPx, kPadPx, kPadPx, kPadPx, t->border_mode_,
+                       cv::Scalar::all(t->border_value_));
+    t->padded_levels_.push_back(padded);
+    if (t->border_mode_ == cv::BORDER_WRAP) {
+      const int m = kWrapMarginPx;
+      const int nx = 2 * ((m + level.cols - 1) / level.cols) + 1;
+      const int ny = 2 * ((m + level.rows - 1) / level.rows) + 1;
+      cv::Mat tiles;
+      cv::repeat(level, ny, nx, tiles);
+      const int x0 = (nx / 2) * level.cols - m, y0 = (ny / 2) * level.rows - m;
+      t->tiled_levels_.push_back(
+          tiles(cv::Rect(x0, y0, level.cols + 2 * m, level.rows + 2 * m)).clone());
+    }
+  }
   // ground = centre + R(yaw) * diag(m, -m) * (uv - uv_centre)
   const double m = t->metres_per_px_;
   const double yaw = options.yaw_deg * M_PI / 180.0;

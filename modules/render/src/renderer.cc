@@ -155,25 +155,79 @@ double Renderer::ImageMotionPx(const Eigen::Isometry3d& a, const Eigen::Isometry
   return worst;
 }
 
-void Renderer::WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, bool fast,
+namespace {
+
+// Folds a texture coordinate into [-0.5, n - 0.5] as cv::BORDER_WRAP / BORDER_REFLECT would.
+inline float Wrap(double u, int n) { return float(u - n * std::floor((u + 0.5) / n)); }
+inline float Reflect(double u, int n) {
+  double m = std::fmod(u + 0.5, 2.0 * n);
+  if (m < 0) m += 2.0 * n;
+  if (m >= n) m = 2.0 * n - m;
+  return float(m - 0.5);
+}
+
+}  // namespace
+
+void Renderer::WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, bool all_rays_hit,
                          cv::Mat* out) {
   const CameraIntrinsics& c = options_.camera;
   const cv::Mat& src = ground_->levels()[level];
   const Eigen::Matrix3d h = LevelFromBase(level) * texture_from_ray;
   const cv::Scalar border = cv::Scalar::all(ground_->border_value());
-  if (fast) {
-    // Every pixel's ray hits the ground and there is no distortion: one homography.
-    const Eigen::Matrix3d m = h * k_inv_;
-    cv::Matx33d mcv;
-    for (int r = 0; r < 3; ++r)
-      for (int k = 0; k < 3; ++k) mcv(r, k) = m(r, k);
-    cv::warpPerspective(src, *out, mcv, cv::Size(c.width, c.height),
-                        cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, ground_->border_mode(), border);
-    return;
+  if (all_rays_hit && !c.HasDistortion() && !ground_->tiled_levels().empty()) {
+    // Wrap: shift the view by whole tiles so its centre lies in the first tile, then warp the
+    // pre-tiled level if the footprint fits in it.
+    const Eigen::Matrix3d m0 = h * k_inv_;
+    const Eigen::Vector2d centre = (m0 * Eigen::Vector3d(c.cx, c.cy, 1.0)).hnormalized();
+    Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
+    shift(0, 2) = GroundTexture::kWrapMarginPx - src.cols * std::floor(centre.x() / src.cols);
+    shift(1, 2) = GroundTexture::kWrapMarginPx - src.rows * std::floor(centre.y() / src.rows);
+    const Eigen::Matrix3d m = shift * m0;
+    const cv::Mat& tiled = ground_->tiled_levels()[level];
+    bool inside = true;
+    for (double u : {-0.5, c.width - 0.5})
+      for (double v : {-0.5, c.height - 0.5}) {
+        const Eigen::Vector2d q = (m * Eigen::Vector3d(u, v, 1.0)).hnormalized();
+        inside = inside && q.x() >= 0.0 && q.y() >= 0.0 && q.x() <= tiled.cols - 1.0 &&
+                 q.y() <= tiled.rows - 1.0;
+      }
+    if (inside) {
+      cv::Matx33d mcv;
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) mcv(r, k) = m(r, k);
+      cv::warpPerspective(tiled, *out, mcv, cv::Size(c.width, c.height),
+                          cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_WRAP, border);
+      return;
+    }
   }
+  if (all_rays_hit && !c.HasDistortion()) {
+    // One homography. cv::warpPerspective is fastest when every lookup lies inside the texture
+    // (the footprint is a convex quadrilateral: checking its corners is enough).
+    const Eigen::Matrix3d m = h * k_inv_;
+    bool inside = true;
+    for (double u : {-0.5, c.width - 0.5})
+      for (double v : {-0.5, c.height - 0.5}) {
+        const Eigen::Vector2d q = (m * Eigen::Vector3d(u, v, 1.0)).hnormalized();
+        inside = inside && q.x() >= 0.0 && q.y() >= 0.0 && q.x() <= src.cols - 1.0 &&
+                 q.y() <= src.rows - 1.0;
+      }
+    if (inside || ground_->border_mode() == cv::BORDER_CONSTANT) {
+      cv::Matx33d mcv;
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) mcv(r, k) = m(r, k);
+      cv::warpPerspective(src, *out, mcv, cv::Size(c.width, c.height),
+                          cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, ground_->border_mode(), border);
+      return;
+    }
+  }
+  // Per-pixel maps: distortion, rays missing the ground, or lookups outside the texture (folded
+  // into it for wrap / reflect, so that cv::remap stays on its fast in-bounds path).
   map_x_.create(c.height, c.width, CV_32F);
   map_y_.create(c.height, c.width, CV_32F);
   miss_.create(c.height, c.width, CV_8U);
+  const int mode = ground_->border_mode();
+  const int w = src.cols, hgt = src.rows;
+  const float pad = float(GroundTexture::kPadPx);
   bool any_miss = false;
   for (int y = 0; y < c.height; ++y) {
     const cv::Point2f* r = rays_.ptr<cv::Point2f>(y);
@@ -182,19 +236,30 @@ void Renderer::WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, boo
     uint8_t* miss = miss_.ptr<uint8_t>(y);
     for (int x = 0; x < c.width; ++x) {
       const double rx = r[x].x, ry = r[x].y;
-      const double w = h(2, 0) * rx + h(2, 1) * ry + h(2, 2);
-      if (w > kMinW) {
-        mx[x] = float((h(0, 0) * rx + h(0, 1) * ry + h(0, 2)) / w);
-        my[x] = float((h(1, 0) * rx + h(1, 1) * ry + h(1, 2)) / w);
-        miss[x] = 0;
-      } else {
-        mx[x] = my[x] = -1.0f;
+      const double wz = h(2, 0) * rx + h(2, 1) * ry + h(2, 2);
+      if (!(wz > kMinW)) {
+        mx[x] = my[x] = 0.0f;
         miss[x] = 255;
         any_miss = true;
+        continue;
       }
+      const double u = (h(0, 0) * rx + h(0, 1) * ry + h(0, 2)) / wz;
+      const double v = (h(1, 0) * rx + h(1, 1) * ry + h(1, 2)) / wz;
+      if (mode == cv::BORDER_WRAP) {
+        mx[x] = Wrap(u, w) + pad;
+        my[x] = Wrap(v, hgt) + pad;
+      } else if (mode == cv::BORDER_REFLECT) {
+        mx[x] = Reflect(u, w) + pad;
+        my[x] = Reflect(v, hgt) + pad;
+      } else {
+        mx[x] = float(u) + pad;
+        my[x] = float(v) + pad;
+      }
+      miss[x] = 0;
     }
   }
-  cv::remap(src, *out, map_x_, map_y_, cv::INTER_LINEAR, ground_->border_mode(), border);
+  cv::remap(ground_->padded_levels()[level], *out, map_x_, map_y_, cv::INTER_LINEAR,
+            mode == cv::BORDER_CONSTANT ? cv::BORDER_CONSTANT : cv::BORDER_REPLICATE, border);
   if (any_miss) out->setTo(cv::Scalar::all(options_.sky_value), miss_);
 }
 
@@ -203,8 +268,8 @@ void Renderer::Warp(const Eigen::Isometry3d& world_from_camera, cv::Mat* out) {
   const Eigen::Matrix3d ground_from_ray = GroundFromRay(world_from_camera);
   const Eigen::Matrix3d texture_from_ray = ground_->texture_from_ground() * ground_from_ray;
   // The horizon is a straight line in undistorted coordinates: if the four corner rays hit the
-  // ground, every ray does.
-  bool fast = !c.HasDistortion() && !ground_from_ray.isZero();
+  // ground, every ray does (rays of a distorted image are checked per pixel anyway).
+  bool fast = !ground_from_ray.isZero();
   const Eigen::Matrix3d m = ground_from_ray * k_inv_;
   for (double u : {-0.5, c.width - 0.5})
     for (double v : {-0.5, c.height - 0.5})

@@ -68,6 +68,14 @@ class GroundTexture {
 
   /// Pyramid: level 0 the full image, level L half the size of level L-1 (cv::pyrDown).
   const std::vector<cv::Mat>& levels() const { return levels_; }
+  /// The levels with kPadPx pixels of border (per border mode) on every side, so bilinear
+  /// lookups of coordinates folded into the image (wrap, reflect) never leave the array.
+  const std::vector<cv::Mat>& padded_levels() const { return padded_levels_; }
+  static constexpr int kPadPx = 2;
+  /// border = wrap only (else empty): each level surrounded by kWrapMarginPx of repeated tiles,
+  /// so a view whose centre is shifted into the first tile is one in-bounds warp.
+  const std::vector<cv::Mat>& tiled_levels() const { return tiled_levels_; }
+  static constexpr int kWrapMarginPx = 1024;
   /// Full-resolution size, px.
   cv::Size size() const { return levels_.front().size(); }
   /// Metres per texture pixel at level 0.
@@ -92,6 +100,8 @@ class GroundTexture {
                                                     bool procedural, const std::string& name);
 
   std::vector<cv::Mat> levels_;
+  std::vector<cv::Mat> padded_levels_;
+  std::vector<cv::Mat> tiled_levels_;
   double metres_per_px_ = 0.0;
   Eigen::Matrix3d texture_from_ground_ = Eigen::Matrix3d::Identity();
   Eigen::Matrix3d ground_from_texture_ = Eigen::Matrix3d::Identity();

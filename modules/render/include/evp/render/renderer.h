@@ -93,7 +93,8 @@ class Renderer {
 
  private:
   void Warp(const Eigen::Isometry3d& world_from_camera, cv::Mat* out);
-  void WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, bool fast, cv::Mat* out);
+  void WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, bool all_rays_hit,
+                 cv::Mat* out);
 
   std::shared_ptr<const GroundTexture> ground_;
   RenderOptions options_;
