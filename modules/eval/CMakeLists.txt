@@ -10,4 +10,5 @@ if(TARGET opencv_freetype)
   target_compile_definitions(evp_eval PRIVATE EVP_HAVE_FREETYPE)
 endif()
 
-evp_add_app(evp-eval SOURCES apps/evp_eval_main.cc LINKS evp_eval)
+add_subdirectory(lcm)
+evp_add_app(evp-eval SOURCES apps/evp_eval_main.cc LINKS evp_eval evp_eval_lcm)
