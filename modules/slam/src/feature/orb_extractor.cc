@@ -70,8 +70,13 @@ OrbExtractor::OrbExtractor(const OrbOptions& options) : options_(options) {
   pattern_ = internal::MakeBriefPattern(options_.patch_size, kBriefTests);
   float max_r = 0.0f;
   for (const cv::Point2f& p : pattern_) max_r = std::max(max_r, std::hypot(p.x, p.y));
-  pattern_pad_ = static_cast<int>(std::ceil(max_r)) + 2;
+  // Keypoints lie at least edge_threshold px inside the level, so the rotated pattern
+  // (rounded offsets up to ceil(max_r)) only needs a border when the edge is thinner.
+  const int reach = static_cast<int>(std::ceil(max_r));
+  pattern_pad_ = options_.edge_threshold > reach ? 0 : reach + 1 - options_.edge_threshold;
   pyramid_.resize(n);
+  padded_.resize(n);
+  blurred_.resize(n);
 }
 
 int OrbExtractor::min_image_size() const { return 2 * options_.edge_threshold + 1; }
@@ -209,10 +214,17 @@ void OrbExtractor::DetectLevel(int level, std::vector<cv::KeyPoint>* out) {
 void OrbExtractor::DescribeLevel(int level, const std::vector<cv::KeyPoint>& kps,
                                  cv::Mat* out) {
   const int pad = pattern_pad_;
-  cv::copyMakeBorder(pyramid_[level], padded_, pad, pad, pad, pad, cv::BORDER_REFLECT_101);
-  cv::GaussianBlur(padded_, blurred_, cv::Size(options_.blur_kernel_size, options_.blur_kernel_size),
-                   options_.blur_sigma, options_.blur_sigma, cv::BORDER_REFLECT_101);
-  const int step = static_cast<int>(blurred_.step1());
+  const cv::Size kernel(options_.blur_kernel_size, options_.blur_kernel_size);
+  cv::Mat& blurred = blurred_[level];
+  if (pad > 0) {
+    cv::copyMakeBorder(pyramid_[level], padded_[level], pad, pad, pad, pad, cv::BORDER_REFLECT_101);
+    cv::GaussianBlur(padded_[level], blurred, kernel, options_.blur_sigma, options_.blur_sigma,
+                     cv::BORDER_REFLECT_101);
+  } else {
+    cv::GaussianBlur(pyramid_[level], blurred, kernel, options_.blur_sigma, options_.blur_sigma,
+                     cv::BORDER_REFLECT_101);
+  }
+  const int step = static_cast<int>(blurred.step1());
   const int n_points = static_cast<int>(pattern_.size());
   std::vector<int> offsets(n_points);
   for (std::size_t i = 0; i < kps.size(); ++i) {
@@ -223,7 +235,7 @@ void OrbExtractor::DescribeLevel(int level, const std::vector<cv::KeyPoint>& kps
       const cv::Point2f& p = pattern_[j];
       offsets[j] = cvRound(p.x * b + p.y * a) * step + cvRound(p.x * a - p.y * b);
     }
-    const uchar* center = blurred_.ptr<uchar>(cvRound(kp.pt.y) + pad) + cvRound(kp.pt.x) + pad;
+    const uchar* center = blurred.ptr<uchar>(cvRound(kp.pt.y) + pad) + cvRound(kp.pt.x) + pad;
     uchar* desc = out->ptr<uchar>(static_cast<int>(i));
     for (int byte = 0; byte < kOrbDescriptorBytes; ++byte) {
       int value = 0;

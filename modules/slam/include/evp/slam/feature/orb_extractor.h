@@ -62,10 +62,10 @@ class OrbExtractor {
   std::vector<int> features_per_level_;
   std::vector<int> umax_;              // half-width of the circular patch per row offset
   std::vector<cv::Point2f> pattern_;   // BRIEF test points, pairs (2i, 2i + 1)
-  int pattern_pad_ = 0;                // border added before blurring, px
+  int pattern_pad_ = 0;                // border added before blurring (0: not needed), px
   std::vector<cv::Mat> pyramid_;
-  cv::Mat padded_;
-  cv::Mat blurred_;
+  std::vector<cv::Mat> padded_;        // per level, reused between calls
+  std::vector<cv::Mat> blurred_;       // per level, reused between calls
   std::vector<cv::KeyPoint> candidates_;
   std::vector<cv::KeyPoint> cell_candidates_;
 };

@@ -8,6 +8,20 @@
 
 namespace evp::slam {
 
+/// Bits set in `x`. Uses the popcount instruction where the build target has one (x86 with
+/// -mpopcnt or -march=x86-64-v2 and up, ARM64), else a branch-free bit-slicing count (the
+/// generic builtin would call a slow table-based library routine on baseline x86-64).
+inline int PopCount64(uint64_t x) {
+#if defined(__POPCNT__) || defined(__aarch64__) || !defined(__x86_64__)
+  return __builtin_popcountll(x);
+#else
+  x = x - ((x >> 1) & 0x5555555555555555ULL);
+  x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
+  return static_cast<int>((x * 0x0101010101010101ULL) >> 56);
+#endif
+}
+
 /// Number of differing bits between two 32-byte descriptors (any alignment).
 inline int HammingDistance(const uint8_t* a, const uint8_t* b) {
   int dist = 0;
@@ -15,7 +29,7 @@ inline int HammingDistance(const uint8_t* a, const uint8_t* b) {
     uint64_t x, y;
     std::memcpy(&x, a + 8 * w, 8);
     std::memcpy(&y, b + 8 * w, 8);
-    dist += __builtin_popcountll(x ^ y);
+    dist += PopCount64(x ^ y);
   }
   return dist;
 }
