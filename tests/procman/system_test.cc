@@ -2,7 +2,10 @@
 // namespace (loopback only): scripts, stop-all, lone-ranger mode, duplicate deputies, a second
 // sheriff, and deputy shutdown.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <pty.h>
 #include <signal.h>
+#include <sys/wait.h>
 #include <sys/stat.h>
 
 #include <string>
@@ -32,7 +35,8 @@ std::string Config(const std::string& dir, const std::string& deputy) {
 int CountMarkers() {
   int n = 0;
   for (const char* m : {"sleep 3141", "sleep 3142", "sleep 3143", "sleep 3144",
-                        "bash -c sleep 3142", "bash -c trap"}) {
+                        "bash -c sleep 3142", "bash -c trap", "sleep 3145",
+                        "bash -c echo hello-table"}) {
     n += static_cast<int>(FindProcesses(m).size());
   }
   return n;
@@ -79,7 +83,7 @@ TEST_F(SystemTest, ScriptRunsToCompletionAndStopAllLeavesNoProcess) {
   EXPECT_NE(so.find("[localhost] sleeper: Running (pid " + std::to_string(sleeper) + ")"),
             std::string::npos) << so;
   EXPECT_NE(so.find("[localhost] stubborn: Stopped (OK)"), std::string::npos) << so;
-  EXPECT_EQ(CountMarkers(), 0);
+  EXPECT_TRUE(Eventually([] { return CountMarkers() == 0; }, 2000)) << CountMarkers();
   deputy.Signal(SIGTERM);
   EXPECT_EQ(deputy.ExitCode(5000), 0) << deputy.Output();
 }
@@ -91,7 +95,7 @@ TEST_F(SystemTest, LoneRangerRunsItsOwnDeputyAndStopsItsCommandsOnExit) {
   ASSERT_EQ(go.ExitCode(25000), 0) << go.Output();
   EXPECT_EQ(ReadFile(dir_ + "/out.txt"), "written-by-procman\n");
   EXPECT_NE(go.Output().find("deputy 'localhost' found"), std::string::npos) << go.Output();
-  EXPECT_EQ(CountMarkers(), 0);  // the local deputy took its commands with it
+  EXPECT_TRUE(Eventually([] { return CountMarkers() == 0; }, 2000)) << CountMarkers();  // the local deputy took its commands with it
   EXPECT_TRUE(FindProcesses(BinDir() + "/evp-deputy -i localhost").empty());
 }
 
@@ -138,7 +142,7 @@ TEST_F(SystemTest, DeputyStopsEverythingOnSigquitWithinOneSecond) {
   deputy.Signal(SIGQUIT);
   EXPECT_EQ(deputy.ExitCode(5000), 0);
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(2500));
-  EXPECT_EQ(CountMarkers(), 0);
+  EXPECT_TRUE(Eventually([] { return CountMarkers() == 0; }, 2000)) << CountMarkers();
   EXPECT_NE(ReadFile(dir_ + "/deputy-file.log").find("stopping every command"), std::string::npos);
 }
 
@@ -169,6 +173,115 @@ TEST_F(SystemTest, LocalProjectConfigSimMissionWithLoneRanger) {
   }
 }
 
+/// The sheriff in a pseudo-terminal: reads what it draws, types commands.
+class Terminal {
+ public:
+  explicit Terminal(const std::vector<std::string>& argv) {
+    std::vector<std::string> copy = argv;
+    std::vector<char*> args;
+    for (auto& a : copy) args.push_back(a.data());
+    args.push_back(nullptr);
+    pid_ = forkpty(&master_, nullptr, nullptr, nullptr);
+    if (pid_ == 0) {
+      execv(args[0], args.data());
+      _exit(127);
+    }
+    fcntl(master_, F_SETFL, fcntl(master_, F_GETFL) | O_NONBLOCK);
+  }
+  ~Terminal() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      int st;
+      waitpid(pid_, &st, 0);
+    }
+    close(master_);
+  }
+  void Type(const std::string& line) {
+    const std::string text = line + "\n";
+    ASSERT_EQ(write(master_, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+  }
+  /// The last table drawn (after the last clear-screen), once `pred` holds for it.
+  template <class Pred>
+  bool WaitForScreen(Pred pred, int timeout_ms) {
+    return Eventually([&] {
+      char buf[4096];
+      ssize_t n;
+      while ((n = read(master_, buf, sizeof(buf))) > 0) all_.append(buf, static_cast<size_t>(n));
+      const std::size_t cls = all_.rfind("\033[H\033[2J");
+      screen_ = cls == std::string::npos ? all_ : all_.substr(cls);
+      return pred(screen_);
+    }, timeout_ms);
+  }
+  /// The row of command `id` in the last table.
+  std::string Row(const std::string& id) const {
+    const std::size_t at = screen_.find("\n" + id + " ");
+    if (at == std::string::npos) return "";
+    return screen_.substr(at + 1, screen_.find('\n', at + 1) - at - 1);
+  }
+  int ExitCode(int timeout_ms) {
+    int st = 0;
+    const bool done = Eventually([&] { return waitpid(pid_, &st, WNOHANG) == pid_; }, timeout_ms);
+    if (!done) return -2;
+    exited_ = true;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+  const std::string& screen() const { return screen_; }
+
+ private:
+  int master_ = -1;
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  std::string all_;
+  std::string screen_;
+};
+
+TEST_F(SystemTest, TerminalStatusTableAndCommands) {
+  EVP_REQUIRE_NETNS();
+  WriteFile(config_,
+            "group \"g\" {\n"
+            "  cmd \"talker\" { deputy = \"localhost\"; exec = \"bash -c 'echo hello-table; sleep 3145'\"; }\n"
+            "  cmd \"sleeper\" { deputy = \"localhost\"; exec = \"sleep 3141\"; }\n"
+            "}\n");
+  ChildProcess deputy({Deputy(), "-i", "localhost"}, dir_ + "/deputy.log");
+  ASSERT_TRUE(deputy.WaitForOutput("ready", 5000));
+  Terminal term({Sheriff(), config_});
+  ASSERT_TRUE(term.WaitForScreen([](const std::string& s) {
+    return s.find("deputies: localhost") != std::string::npos;
+  }, 8000)) << term.screen();
+  for (const char* col : {"COMMAND", "DEPUTY", "GROUP", "STATUS", "PID", "CPU%", "MEM", "LAST OUTPUT"}) {
+    EXPECT_NE(term.screen().find(col), std::string::npos) << col;
+  }
+  term.Type("start g");
+  ASSERT_TRUE(term.WaitForScreen([&](const std::string&) {
+    return term.Row("talker").find("Running") != std::string::npos &&
+           term.Row("talker").find("hello-table") != std::string::npos &&
+           term.Row("sleeper").find("Running") != std::string::npos;
+  }, 10000)) << term.screen();
+  EXPECT_NE(term.Row("sleeper").find("localhost"), std::string::npos) << term.Row("sleeper");
+  const std::vector<pid_t> first = FindProcesses("sleep 3141");
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_NE(term.Row("sleeper").find(std::to_string(first[0])), std::string::npos);
+  term.Type("restart sleeper");
+  ASSERT_TRUE(Eventually([&] {
+    auto now = FindProcesses("sleep 3141");
+    return now.size() == 1 && now[0] != first[0];
+  }, 5000));
+  term.Type("stop everything");
+  ASSERT_TRUE(term.WaitForScreen([&](const std::string&) {
+    return term.Row("talker").find("Stopped (OK)") != std::string::npos &&
+           term.Row("sleeper").find("Stopped (OK)") != std::string::npos;
+  }, 10000)) << term.screen();
+  term.Type("start nothing-like-this");
+  ASSERT_TRUE(term.WaitForScreen([](const std::string& s) {
+    return s.find("no command or group \"nothing-like-this\"") != std::string::npos;
+  }, 5000)) << term.screen();
+  term.Type("quit");
+  EXPECT_EQ(term.ExitCode(5000), 0);
+  EXPECT_TRUE(Eventually([] { return CountMarkers() == 0; }, 2000)) << CountMarkers();
+  deputy.Signal(SIGINT);
+  EXPECT_EQ(deputy.ExitCode(5000), 0);
+}
+
 TEST_F(SystemTest, CommandLineErrors) {
   ChildProcess nogui({Sheriff(), "-n", config_}, dir_ + "/a.log");
   EXPECT_EQ(nogui.ExitCode(5000), 1);
@@ -180,6 +293,13 @@ TEST_F(SystemTest, CommandLineErrors) {
   ChildProcess bad({Sheriff(), "-n", dir_ + "/bad.pmd", "go"}, dir_ + "/c.log");
   EXPECT_EQ(bad.ExitCode(5000), 1);
   EXPECT_NE(bad.Output().find("bad.pmd:3:1: expected ';'"), std::string::npos) << bad.Output();
+  ChildProcess observer({Sheriff(), "-o", config_, "go"}, dir_ + "/f.log");
+  EXPECT_EQ(observer.ExitCode(5000), 1);
+  EXPECT_NE(observer.Output().find("cannot run a script"), std::string::npos);
+  ChildProcess both({Sheriff(), "--script", "go", config_, "stop-all"}, dir_ + "/g.log");
+  EXPECT_EQ(both.ExitCode(5000), 1);
+  ChildProcess on({Sheriff(), "--on-script-complete", "sometimes", config_, "go"}, dir_ + "/h.log");
+  EXPECT_EQ(on.ExitCode(5000), 1);
   ChildProcess help({Deputy(), "--help"}, dir_ + "/d.log");
   EXPECT_EQ(help.ExitCode(5000), 0);
   EXPECT_NE(help.Output().find("--lcmurl"), std::string::npos);

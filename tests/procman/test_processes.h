@@ -171,7 +171,8 @@ inline void WriteFakeEvpPrograms(const std::string& dir) {
               "echo \"$@\" >> \"$EVP_PM_TEST_DIR/" + std::string(name) + ".args\"\n"
               "trap 'echo stopping; exit 0' INT TERM\n"
               "echo running\n"
-              "while :; do sleep 0.1; done\n");
+              "sleep 100000 &\n"  // one fork only: a forked child shows our command line
+              "wait $!\n");
     chmod(path.c_str(), 0755);
   }
   const std::string mission = dir + "/evp-mission";

@@ -85,6 +85,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "evp-sheriff: unexpected argument '%s'\n", argv[optind]);
     return 1;
   }
+  if (options.observer && !options.script.empty()) {
+    std::fprintf(stderr, "evp-sheriff: an observer (-o) sends no orders and cannot run a script\n");
+    return 1;
+  }
   if (options.no_gui && options.script.empty()) {
     std::fprintf(stderr, "evp-sheriff: -n/--no-gui needs a script\n");
     return 1;

@@ -85,7 +85,7 @@ class DeputyNode {
       return false;
     }
     if (changed || info_due_) PublishInfo();
-    if (auto out = core_.TakeOutput(WallTimeUs())) lcm_->publish(kChannelOutput, &*out);
+    while (auto out = core_.TakeOutput(WallTimeUs())) lcm_->publish(kChannelOutput, &*out);
     return true;
   }
 
@@ -94,10 +94,10 @@ class DeputyNode {
     const int64_t deadline = MonotonicUs() + options_.shutdown_kill_after_us + 2000000;
     while (!core_.AllStopped() && MonotonicUs() < deadline) {
       if (core_.Poll(20000)) PublishInfo();
-      if (auto out = core_.TakeOutput(WallTimeUs())) lcm_->publish(kChannelOutput, &*out);
+      while (auto out = core_.TakeOutput(WallTimeUs())) lcm_->publish(kChannelOutput, &*out);
     }
     PublishInfo();
-    if (auto out = core_.TakeOutput(WallTimeUs(), true)) lcm_->publish(kChannelOutput, &*out);
+    while (auto out = core_.TakeOutput(WallTimeUs(), true)) lcm_->publish(kChannelOutput, &*out);
   }
 
   void PublishInfo() {

@@ -101,6 +101,9 @@ std::vector<std::string> DeputyCore::CommandIds() const {
 bool DeputyCore::HandleOrders(const procman_lcm::orders_t& orders, int64_t now_wall_us) {
   if (orders.deputy_id != options_.deputy_id) return false;
   if (now_wall_us - orders.utime > options_.max_orders_age_us) {
+    const int64_t now = MonotonicUs();
+    if (last_stale_warning_us_ != 0 && now - last_stale_warning_us_ < 10000000) return false;
+    last_stale_warning_us_ = now;  // say it every 10 s, not with every order
     const std::string text = "[evp-deputy] ignoring orders from sheriff " + orders.sheriff_id +
                              " that are " +
                              std::to_string((now_wall_us - orders.utime) / 1000000) +
@@ -241,7 +244,7 @@ bool DeputyCore::StopAll(int64_t kill_after_us) {
 
 bool DeputyCore::AllStopped() const {
   for (const auto& [id, c] : commands_) {
-    if (c.pid != 0) return false;
+    if (c.pid != 0 || !c.orphans.empty()) return false;
   }
   return true;
 }
@@ -535,14 +538,24 @@ std::optional<procman_lcm::output_t> DeputyCore::TakeOutput(int64_t now_wall_us,
   procman_lcm::output_t out;
   out.utime = now_wall_us;
   out.deputy_id = options_.deputy_id;
-  for (auto& [id, text] : pending_output_) {
-    out.command_ids.push_back(id);
-    out.text.push_back(std::move(text));
+  // At most two flush sizes per message (a drained child can leave more): the rest stays
+  // pending, still due, for the next call.
+  std::size_t budget = 2 * static_cast<std::size_t>(std::max(1, options_.output_flush_bytes));
+  for (auto it = pending_output_.begin(); it != pending_output_.end() && budget > 0;) {
+    const std::size_t n = std::min(budget, it->second.size());
+    out.command_ids.push_back(it->first);
+    out.text.push_back(it->second.substr(0, n));
+    budget -= n;
+    pending_bytes_ -= n;
+    if (n == it->second.size()) {
+      it = pending_output_.erase(it);
+    } else {
+      it->second.erase(0, n);
+      ++it;
+    }
   }
   out.num_commands = static_cast<int16_t>(out.command_ids.size());
-  pending_output_.clear();
-  pending_bytes_ = 0;
-  first_pending_us_ = 0;
+  if (pending_bytes_ == 0) first_pending_us_ = 0;
   return out;
 }
 

@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <cstdio>
-#include <iostream>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <sstream>
@@ -161,7 +160,7 @@ class SheriffNode {
           return kSheriffExitError;
         }
       }
-      if (stdin_open && fds[stdin_index].revents) stdin_open = ReadCommandLine();
+      if (stdin_open && fds[stdin_index].revents) stdin_open = ReadCommandLines();
       ReportChanges();
     }
     if (!core_.observer()) SendOrders();  // the last word, in case a datagram was lost
@@ -248,16 +247,30 @@ class SheriffNode {
     core_.HandleOutput(*m);
   }
 
-  bool ReadCommandLine() {
-    std::string line;
-    if (!std::getline(std::cin, line)) return false;
+  // Reads what the terminal sent and runs every complete line. False once stdin is closed.
+  bool ReadCommandLines() {
+    char buf[1024];
+    const ssize_t n = read(STDIN_FILENO, buf, sizeof(buf));
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) return true;
+    if (n <= 0) return false;
+    input_.append(buf, static_cast<std::size_t>(n));
+    std::size_t nl;
+    while ((nl = input_.find('\n')) != std::string::npos) {
+      const std::string line = input_.substr(0, nl);
+      input_.erase(0, nl + 1);
+      RunCommandLine(line);
+    }
+    return true;
+  }
+
+  void RunCommandLine(const std::string& line) {
     std::istringstream ss(line);
     std::string verb, name;
     ss >> verb >> name;
-    if (verb.empty()) return true;
+    if (verb.empty()) return;
     if (verb == "quit" || verb == "q" || verb == "exit") {
       quit_ = true;
-      return true;
+      return;
     }
     if (verb == "script" && !name.empty()) {
       try {
@@ -266,7 +279,8 @@ class SheriffNode {
       } catch (const ConfigError& e) {
         message_ = e.what();
       }
-      return true;
+      DrawTable();
+      return;
     }
     ScriptAction::Kind kind;
     if (verb == "start") {
@@ -278,7 +292,8 @@ class SheriffNode {
     } else {
       message_ = "commands: start|stop|restart NAME (command, group or everything), "
                  "script NAME, quit";
-      return true;
+      DrawTable();
+      return;
     }
     ScriptAction::Target target;
     if (core_.observer()) {
@@ -291,7 +306,6 @@ class SheriffNode {
       SendOrders();
     }
     DrawTable();
-    return true;
   }
 
   void DrawTable() {
@@ -334,6 +348,7 @@ class SheriffNode {
   bool quit_ = false;
   bool stale_warned_ = false;
   std::string message_;
+  std::string input_;
   std::map<std::string, std::string> last_status_;
 };
 

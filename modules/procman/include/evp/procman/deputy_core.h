@@ -67,13 +67,14 @@ class DeputyCore {
   /// its own stop_time_allowed if `kill_after_us` < 0), and forgets their orders: none starts
   /// again. Returns true if any was running.
   bool StopAll(int64_t kill_after_us = -1);
-  /// True if no command has a live process.
+  /// True if no command has a live process (main child or killed orphan not yet gone).
   bool AllStopped() const;
 
   /// The status message (utime = `now_wall_us`).
   procman_lcm::deputy_info_t Info(int64_t now_wall_us);
 
-  /// Pending output, if a flush is due (or `force`); nullopt otherwise.
+  /// Pending output, if a flush is due (or `force`); nullopt otherwise. One message carries at
+  /// most 2 * output_flush_bytes: call again until nullopt.
   std::optional<procman_lcm::output_t> TakeOutput(int64_t now_wall_us, bool force = false);
 
   /// Adds a deputy message (not from a child) for `command_id` to the output.
@@ -141,6 +142,7 @@ class DeputyCore {
   int64_t first_pending_us_ = 0;
   int64_t last_sample_us_ = 0;
   int64_t last_tree_scan_us_ = 0;
+  int64_t last_stale_warning_us_ = 0;
   HostSampler host_;
   HostStats host_stats_;
 };
