@@ -51,14 +51,16 @@ struct TwoViewModelEstimate {
 std::vector<std::array<int, 8>> DrawEightPointSets(int num_matches, int iterations,
                                                    uint32_t seed);
 
-/// The homography (normalized DLT on each set) with the best ScoreHomography. nullopt if no set
+/// The homography (normalized DLT on each set) with the best ScoreHomography, then refit on its
+/// inliers while the score improves (local optimization, at most 3 refits). nullopt if no set
 /// gave a model (e.g. all degenerate) or inputs are inconsistent in size. Any thread.
 std::optional<TwoViewModelEstimate> FindHomographyRansac(
     const TwoViewRansacOptions& options, const std::vector<Eigen::Vector2d>& px1,
     const std::vector<Eigen::Vector2d>& px2, const std::vector<double>& inv_sigma2,
     const std::vector<std::array<int, 8>>& sets);
 
-/// The fundamental matrix (normalized 8-point on each set) with the best ScoreFundamental.
+/// The fundamental matrix (normalized 8-point on each set) with the best ScoreFundamental, then
+/// refit on its inliers while the score improves.
 std::optional<TwoViewModelEstimate> FindFundamentalRansac(
     const TwoViewRansacOptions& options, const std::vector<Eigen::Vector2d>& px1,
     const std::vector<Eigen::Vector2d>& px2, const std::vector<double>& inv_sigma2,

@@ -1,6 +1,6 @@
 #pragma once
 /// Two-view reconstruction for map initialisation (ORB-SLAM's initializer): RANSAC for H and F,
-/// model selection by R_H = S_H / (S_H + S_F), motion from H (Faugeras' 8 solutions) or from F
+/// model selection by Torr's GRIC (default) or ORB-SLAM's R_H = S_H / (S_H + S_F), motion from H (Faugeras' 8 solutions) or from F
 /// (E = K^T F K, 4 solutions), each solution scored by the number of well triangulated points
 /// (positive depth in both views, reprojection error, parallax).
 ///
@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "evp/common/options.h"
@@ -23,17 +24,30 @@ namespace evp::slam {
 /// Options of ReconstructTwoView.
 struct TwoViewOptions {
   TwoViewRansacOptions ransac;            ///< H / F RANSAC
-  double homography_ratio = 0.45;         ///< pick H when S_H / (S_H + S_F) > this, ratio
+  /// "gric": pick the model with the lower GRIC (Torr 1998) over all matches; "ratio":
+  /// ORB-SLAM's rule R_H > homography_ratio. With 1 px noise in both images and sigma = 1 the
+  /// ratio of a perfect plane is itself only about 0.43-0.47 (H's 2D transfer error against F's
+  /// 1D line distance), so "ratio" is marginal on flat ground; GRIC separates them clearly.
+  std::string model_selection = "gric";
+  double homography_ratio = 0.45;         ///< "ratio": pick H when S_H / (S_H + S_F) > this
   double min_parallax_deg = 1.0;          ///< required parallax of the accepted solution, deg
   int min_triangulated = 50;              ///< required good triangulated points, count
   double min_triangulated_fraction = 0.9; ///< ... and at least this fraction of model inliers
   double second_best_ratio = 0.75;        ///< reject if 2nd best solution has >= ratio * best
-  double reprojection_chi2 = 4.0;         ///< max squared reprojection error / sigma^2, chi2
+  /// max squared reprojection error / sigma^2 of a triangulated point in each view (ORB-SLAM
+  /// uses 4.0; 5.991, the 2-dof 95 % quantile, keeps ~90 % of true matches at noise = sigma), chi2
+  double reprojection_chi2 = 5.991;
   double max_cos_parallax_point = 0.99998;///< a point counts as well conditioned below this
+  /// Homography path, downward camera: discard motion hypotheses whose plane normal is tilted
+  /// more than this from the optical axis of camera 1 (resolves the two-fold planar ambiguity
+  /// at small baselines, where ORB-SLAM's count rule alone rejects). 0 = off (ORB-SLAM
+  /// behaviour; use it for cameras not looking at the ground plane), deg.
+  double max_plane_tilt_deg = 45.0;
 
   template <class V>
   void Fields(V& v) {
     v("ransac", ransac, "");
+    v("model_selection", model_selection, "gric|ratio");
     v("homography_ratio", homography_ratio, "ratio");
     v("min_parallax_deg", min_parallax_deg, "deg");
     v("min_triangulated", min_triangulated, "count");
@@ -41,9 +55,12 @@ struct TwoViewOptions {
     v("second_best_ratio", second_best_ratio, "ratio");
     v("reprojection_chi2", reprojection_chi2, "chi2");
     v("max_cos_parallax_point", max_cos_parallax_point, "cosine");
+    v("max_plane_tilt_deg", max_plane_tilt_deg, "deg");
   }
   void Check() const {
     ransac.Check();
+    EVP_CONFIG_CHECK(model_selection == "gric" || model_selection == "ratio",
+                     "model_selection must be gric or ratio");
     EVP_CONFIG_CHECK(homography_ratio > 0 && homography_ratio < 1,
                      "homography_ratio must be in (0, 1)");
     EVP_CONFIG_CHECK(min_parallax_deg >= 0 && min_parallax_deg < 90,
@@ -56,6 +73,8 @@ struct TwoViewOptions {
     EVP_CONFIG_CHECK(reprojection_chi2 > 0, "reprojection_chi2 must be > 0");
     EVP_CONFIG_CHECK(max_cos_parallax_point > 0 && max_cos_parallax_point <= 1,
                      "max_cos_parallax_point must be in (0, 1]");
+    EVP_CONFIG_CHECK(max_plane_tilt_deg >= 0 && max_plane_tilt_deg <= 90,
+                     "max_plane_tilt_deg must be in [0, 90]");
   }
 };
 
@@ -84,6 +103,8 @@ struct TwoViewReconstruction {
   double score_homography = 0.0;    ///< S_H
   double score_fundamental = 0.0;   ///< S_F
   double ratio_homography = 0.0;    ///< R_H = S_H / (S_H + S_F)
+  double gric_homography = 0.0;     ///< GRIC of the RANSAC homography (lower is better)
+  double gric_fundamental = 0.0;    ///< GRIC of the RANSAC fundamental matrix
 };
 
 /// Full initialisation from matched undistorted pixels `px1[i] <-> px2[i]` (same length >= 8).
@@ -99,8 +120,9 @@ std::optional<TwoViewReconstruction> ReconstructTwoView(const TwoViewOptions& op
                                                         TwoViewFailure* failure = nullptr);
 
 /// Motion and structure from a homography H21 (px2 ~ H21 px1): decomposes it into its (up to)
-/// 8 motion hypotheses (Faugeras) and keeps the one with the most good points among `inliers`,
-/// if it is clearly better than the second and meets parallax / count limits. Scores fields of
+/// 8 motion hypotheses (Faugeras), drops those whose plane is tilted more than
+/// max_plane_tilt_deg (if set), and keeps the one with the most good points among `inliers`,
+/// if it is clearly better than the second and meets parallax / count limits. Score fields of
 /// the result are left 0.
 std::optional<TwoViewReconstruction> ReconstructFromHomography(
     const TwoViewOptions& options, const PinholeIntrinsics& intrinsics, const Eigen::Matrix3d& h21,
