@@ -221,13 +221,27 @@ void Renderer::WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, boo
     }
   }
   // Per-pixel maps: distortion, rays missing the ground, or lookups outside the texture (folded
-  // into it for wrap / reflect, so that cv::remap stays on its fast in-bounds path).
+  // into it for wrap / reflect, so that cv::remap stays on its fast in-bounds path). Wrap uses
+  // the pre-tiled level with the view shifted into its first tile, so folding is rare.
   map_x_.create(c.height, c.width, CV_32F);
   map_y_.create(c.height, c.width, CV_32F);
   miss_.create(c.height, c.width, CV_8U);
   const int mode = ground_->border_mode();
+  const bool wrap = mode == cv::BORDER_WRAP && !ground_->tiled_levels().empty();
+  const cv::Mat& lookup = wrap ? ground_->tiled_levels()[level] : ground_->padded_levels()[level];
   const int w = src.cols, hgt = src.rows;
-  const float pad = float(GroundTexture::kPadPx);
+  const double margin = wrap ? GroundTexture::kWrapMarginPx : GroundTexture::kPadPx;
+  Eigen::Matrix3d hs = h;
+  if (wrap) {
+    const cv::Point2f r0 = rays_.at<cv::Point2f>(c.height / 2, c.width / 2);
+    const Eigen::Vector2d centre = (h * Eigen::Vector3d(r0.x, r0.y, 1.0)).hnormalized();
+    Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
+    shift(0, 2) = -w * std::floor(centre.x() / w);
+    shift(1, 2) = -hgt * std::floor(centre.y() / hgt);
+    hs = shift * h;
+  }
+  // Coordinates (before adding the margin) that need no folding.
+  const double lo_u = -margin, hi_u = w - 1 + margin, lo_v = -margin, hi_v = hgt - 1 + margin;
   bool any_miss = false;
   for (int y = 0; y < c.height; ++y) {
     const cv::Point2f* r = rays_.ptr<cv::Point2f>(y);
@@ -236,29 +250,27 @@ void Renderer::WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, boo
     uint8_t* miss = miss_.ptr<uint8_t>(y);
     for (int x = 0; x < c.width; ++x) {
       const double rx = r[x].x, ry = r[x].y;
-      const double wz = h(2, 0) * rx + h(2, 1) * ry + h(2, 2);
+      const double wz = hs(2, 0) * rx + hs(2, 1) * ry + hs(2, 2);
       if (!(wz > kMinW)) {
         mx[x] = my[x] = 0.0f;
         miss[x] = 255;
         any_miss = true;
         continue;
       }
-      const double u = (h(0, 0) * rx + h(0, 1) * ry + h(0, 2)) / wz;
-      const double v = (h(1, 0) * rx + h(1, 1) * ry + h(1, 2)) / wz;
-      if (mode == cv::BORDER_WRAP) {
-        mx[x] = Wrap(u, w) + pad;
-        my[x] = Wrap(v, hgt) + pad;
-      } else if (mode == cv::BORDER_REFLECT) {
-        mx[x] = Reflect(u, w) + pad;
-        my[x] = Reflect(v, hgt) + pad;
-      } else {
-        mx[x] = float(u) + pad;
-        my[x] = float(v) + pad;
+      double u = (hs(0, 0) * rx + hs(0, 1) * ry + hs(0, 2)) / wz;
+      double v = (hs(1, 0) * rx + hs(1, 1) * ry + hs(1, 2)) / wz;
+      if (u < lo_u || u > hi_u) {
+        u = mode == cv::BORDER_WRAP ? Wrap(u, w) : mode == cv::BORDER_REFLECT ? Reflect(u, w) : u;
       }
+      if (v < lo_v || v > hi_v) {
+        v = mode == cv::BORDER_WRAP ? Wrap(v, hgt) : mode == cv::BORDER_REFLECT ? Reflect(v, hgt) : v;
+      }
+      mx[x] = float(u + margin);
+      my[x] = float(v + margin);
       miss[x] = 0;
     }
   }
-  cv::remap(ground_->padded_levels()[level], *out, map_x_, map_y_, cv::INTER_LINEAR,
+  cv::remap(lookup, *out, map_x_, map_y_, cv::INTER_LINEAR,
             mode == cv::BORDER_CONSTANT ? cv::BORDER_CONSTANT : cv::BORDER_REPLICATE, border);
   if (any_miss) out->setTo(cv::Scalar::all(options_.sky_value), miss_);
 }
@@ -321,11 +333,8 @@ cv::Mat Renderer::Render(const RenderRequest& request) {
       Warp(Interpolate(request.world_from_camera_open, request.world_from_camera_close,
                        (k + 0.5) / samples),
            &sample);
-      if (k == 0) {
-        sample.convertTo(accum_, CV_32F);
-      } else {
-        cv::add(accum_, sample, accum_, cv::noArray(), CV_32F);
-      }
+      if (k == 0) accum_ = cv::Mat::zeros(sample.size(), CV_32FC(sample.channels()));
+      cv::accumulate(sample, accum_);
     }
     accum_ *= gain / samples;
   }
