@@ -45,7 +45,8 @@ int CountMarkers() {
 class SystemTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = MakeTempDir();
+    dir_ = temp_.path();
+    ASSERT_FALSE(dir_.empty());
     config_ = dir_ + "/test.pmd";
     WriteFile(config_, Config(dir_, "localhost"));
     setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0", 1);
@@ -56,6 +57,7 @@ class SystemTest : public ::testing::Test {
   }
   std::string Deputy() const { return BinDir() + "/evp-deputy"; }
   std::string Sheriff() const { return BinDir() + "/evp-sheriff"; }
+  TempDir temp_;
   std::string dir_;
   std::string config_;
 };
@@ -96,6 +98,17 @@ TEST_F(SystemTest, LoneRangerRunsItsOwnDeputyAndStopsItsCommandsOnExit) {
   EXPECT_EQ(ReadFile(dir_ + "/out.txt"), "written-by-procman\n");
   EXPECT_NE(go.Output().find("deputy 'localhost' found"), std::string::npos) << go.Output();
   EXPECT_TRUE(Eventually([] { return CountMarkers() == 0; }, 2000)) << CountMarkers();  // the local deputy took its commands with it
+  EXPECT_TRUE(FindProcesses(BinDir() + "/evp-deputy -i localhost").empty());
+}
+
+TEST_F(SystemTest, LoneRangerStopsItsDeputyOnSigint) {
+  EVP_REQUIRE_NETNS();
+  ChildProcess hold({Sheriff(), "-l", "-n", config_, "hold"}, dir_ + "/hold.log");
+  ASSERT_TRUE(hold.WaitForOutput("sleeper: Running", 10000)) << hold.Output();
+  ASSERT_EQ(FindProcesses("sleep 3141").size(), 1u);
+  hold.Signal(SIGINT);
+  EXPECT_EQ(hold.ExitCode(5000), 0) << hold.Output();
+  EXPECT_TRUE(FindProcesses("sleep 3141").empty());
   EXPECT_TRUE(FindProcesses(BinDir() + "/evp-deputy -i localhost").empty());
 }
 

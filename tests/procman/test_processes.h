@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <sstream>
@@ -26,12 +27,25 @@ inline std::string BinDir() {
   return d ? d : "bin";
 }
 
-/// A fresh temporary directory.
-inline std::string MakeTempDir() {
-  char tmpl[] = "/tmp/evp-procman-test-XXXXXX";
-  const char* d = mkdtemp(tmpl);
-  return d ? d : "/tmp";
-}
+/// A fresh temporary directory, removed with its contents when the object goes.
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/evp-procman-test-XXXXXX";
+    const char* d = mkdtemp(tmpl);
+    path_ = d ? d : "";
+  }
+  ~TempDir() {
+    std::error_code ec;
+    if (!path_.empty()) std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
 
 inline std::string ReadFile(const std::string& path) {
   std::ifstream in(path);
@@ -66,11 +80,15 @@ class ChildProcess {
       _exit(127);
     }
   }
+  /// SIGTERM first (a deputy then stops its commands), SIGKILL after 3 s.
   ~ChildProcess() {
     if (pid_ > 0 && !status_) {
-      kill(pid_, SIGKILL);
-      int st = 0;
-      waitpid(pid_, &st, 0);
+      kill(pid_, SIGTERM);
+      if (!Wait(3000)) {
+        kill(pid_, SIGKILL);
+        int st = 0;
+        waitpid(pid_, &st, 0);
+      }
     }
   }
   ChildProcess(const ChildProcess&) = delete;

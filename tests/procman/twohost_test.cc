@@ -49,7 +49,8 @@ TEST(TwoHosts, SheriffOnBaseRunsScriptsOnDroneAndBase) {
   evp::test::ScopedNetns base_ns("evp-pm-base");
   ASSERT_TRUE(drone_ns.ok() && base_ns.ok());
   ASSERT_TRUE(evp::test::ConnectVeth(drone_ns, base_ns));
-  const std::string dir = MakeTempDir();
+  const TempDir temp;
+  const std::string dir = temp.path();
   const std::string config = dir + "/two.pmd";
   WriteFile(config,
             "group \"drone\" {\n"
@@ -119,7 +120,8 @@ TEST(TwoHosts, ProjectConfigSimMissionAndStopAll) {
   evp::test::ScopedNetns base_ns("evp-pm-base");
   ASSERT_TRUE(drone_ns.ok() && base_ns.ok());
   ASSERT_TRUE(evp::test::ConnectVeth(drone_ns, base_ns));
-  const std::string dir = MakeTempDir();
+  const TempDir temp;
+  const std::string dir = temp.path();
   const std::string fake_bin = dir + "/bin";
   mkdir(fake_bin.c_str(), 0755);
   WriteFakeEvpPrograms(fake_bin);
