@@ -7,6 +7,7 @@
 #include "evp/camera/camera_node.h"
 #include "evp/common/log.h"
 #include "evp/common/options.h"
+#include "evp/common/time.h"
 
 namespace {
 
@@ -124,11 +125,15 @@ int main(int argc, char** argv) {
     return 4;
   }
   camera::CameraNode node(options, bus.get(), std::move(source));
+  const int64_t t0 = MonotonicUs();
   const camera::CameraNode::Result result = node.Run(stop);
+  const double run_s = UsToSeconds(MonotonicUs() - t0);
   const int64_t skipped = node.counters().Get("source.skipped");
   std::cout << "evp-camera: published " << node.images_published() << " images ("
             << skipped << " skipped)\n"
             << "images_published: " << node.images_published() << "\n"
+            << "run_seconds: " << run_s << "\n"
+            << "publish_rate_hz: " << (run_s > 0 ? node.images_published() / run_s : 0.0) << "\n"
             << std::flush;
   if (result == camera::CameraNode::Result::kSourceError) {
     std::cerr << "evp-camera: source failed: " << node.last_error() << "\n";

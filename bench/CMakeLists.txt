@@ -1,0 +1,5 @@
+# Benchmarks (built only in full builds: the top-level CMakeLists adds bench/ without EVP_ONLY).
+# camera_bench.sh runs evp-camera and evp_lcm_latency_bench.
+if(TARGET evp_camera_node)
+  evp_add_app(evp_lcm_latency_bench SOURCES lcm_latency_bench.cc LINKS evp_camera_node)
+endif()
