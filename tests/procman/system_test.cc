@@ -112,6 +112,25 @@ TEST_F(SystemTest, LoneRangerStopsItsDeputyOnSigint) {
   EXPECT_TRUE(FindProcesses(BinDir() + "/evp-deputy -i localhost").empty());
 }
 
+TEST_F(SystemTest, OnScriptCompleteObserveKeepsWatching) {
+  EVP_REQUIRE_NETNS();
+  ChildProcess deputy({Deputy(), "-i", "localhost"}, dir_ + "/deputy.log");
+  ASSERT_TRUE(deputy.WaitForOutput("ready", 5000));
+  ChildProcess go({Sheriff(), "-n", "--on-script-complete", "observe", config_, "go"},
+                  dir_ + "/go.log");
+  ASSERT_TRUE(go.WaitForOutput("now an observer", 20000)) << go.Output();
+  EXPECT_EQ(go.ExitCode(1500), -2);  // still watching
+  // Another sheriff's orders do not demote an observer again; it reports what happens.
+  ChildProcess stop({Sheriff(), "-n", config_, "stop-all"}, dir_ + "/stop.log");
+  EXPECT_EQ(stop.ExitCode(20000), 0) << stop.Output();
+  EXPECT_TRUE(go.WaitForOutput("[localhost] sleeper: Stopped (OK)", 5000)) << go.Output();
+  EXPECT_EQ(go.Output().find("another sheriff"), std::string::npos) << go.Output();
+  go.Signal(SIGINT);
+  EXPECT_EQ(go.ExitCode(5000), 0);
+  deputy.Signal(SIGINT);
+  EXPECT_EQ(deputy.ExitCode(5000), 0);
+}
+
 TEST_F(SystemTest, DuplicateDeputyExitsWithCode2) {
   EVP_REQUIRE_NETNS();
   ChildProcess first({Deputy(), "--id", "twin"}, dir_ + "/first.log");
