@@ -5,3 +5,5 @@ evp_add_test(flight_node_test SOURCES flight_node_test.cc LINKS evp_flight_node 
 evp_add_test(flight_apps_test SOURCES flight_apps_test.cc
   LINKS evp_common evp_test_support LABELS netns TIMEOUT 120)
 add_dependencies(flight_apps_test evp-flight evp-mission)
+# Needs node and `npm install` in tools/mavlink-check (node-mavlink).
+evp_add_test(mavlink_test SOURCES mavlink_test.cc LINKS evp_flight_node TIMEOUT 60)
