@@ -74,9 +74,10 @@ TEST_F(SystemTest, ScriptRunsToCompletionAndStopAllLeavesNoProcess) {
   EXPECT_NE(out.find("[localhost] writer: Stopped (OK)"), std::string::npos) << out;
   EXPECT_NE(out.find("script \"go\" finished"), std::string::npos) << out;
   // The commands outlive the sheriff.
-  EXPECT_EQ(FindProcesses("sleep 3141").size(), 1u);
-  EXPECT_EQ(FindProcesses("sleep 3142").size(), 1u);
-  EXPECT_EQ(FindProcesses("sleep 3144").size(), 1u);
+  EXPECT_TRUE(Eventually([] {
+    return FindProcesses("sleep 3141").size() == 1 && FindProcesses("sleep 3142").size() == 1 &&
+           FindProcesses("sleep 3144").size() == 1;
+  }, 2000));
   // A new sheriff adopts them (no restart) and stops them all.
   const pid_t sleeper = FindProcesses("sleep 3141")[0];
   ChildProcess stop({Sheriff(), "-n", config_, "--script", "stop-all"}, dir_ + "/stop.log");
@@ -105,7 +106,8 @@ TEST_F(SystemTest, LoneRangerStopsItsDeputyOnSigint) {
   EVP_REQUIRE_NETNS();
   ChildProcess hold({Sheriff(), "-l", "-n", config_, "hold"}, dir_ + "/hold.log");
   ASSERT_TRUE(hold.WaitForOutput("sleeper: Running", 10000)) << hold.Output();
-  ASSERT_EQ(FindProcesses("sleep 3141").size(), 1u);
+  // Reported running once forked; its command line is sleep's once it has exec'd.
+  ASSERT_TRUE(Eventually([] { return FindProcesses("sleep 3141").size() == 1; }, 2000));
   hold.Signal(SIGINT);
   EXPECT_EQ(hold.ExitCode(5000), 0) << hold.Output();
   EXPECT_TRUE(FindProcesses("sleep 3141").empty());
@@ -169,7 +171,7 @@ TEST_F(SystemTest, DeputyStopsEverythingOnSigquitWithinOneSecond) {
                       dir_ + "/deputy.log");
   ChildProcess go({Sheriff(), "-n", config_, "go"}, dir_ + "/go.log");
   ASSERT_EQ(go.ExitCode(20000), 0) << go.Output();
-  ASSERT_EQ(FindProcesses("sleep 3144").size(), 1u);  // ignores SIGINT
+  ASSERT_TRUE(Eventually([] { return FindProcesses("sleep 3144").size() == 1; }, 2000));  // ignores SIGINT
   const auto t0 = std::chrono::steady_clock::now();
   deputy.Signal(SIGQUIT);
   EXPECT_EQ(deputy.ExitCode(5000), 0);
@@ -290,8 +292,8 @@ TEST_F(SystemTest, TerminalStatusTableAndCommands) {
            term.Row("sleeper").find("Running") != std::string::npos;
   }, 10000)) << term.screen();
   EXPECT_NE(term.Row("sleeper").find("localhost"), std::string::npos) << term.Row("sleeper");
+  ASSERT_TRUE(Eventually([] { return FindProcesses("sleep 3141").size() == 1; }, 2000));
   const std::vector<pid_t> first = FindProcesses("sleep 3141");
-  ASSERT_EQ(first.size(), 1u);
   EXPECT_NE(term.Row("sleeper").find(std::to_string(first[0])), std::string::npos);
   term.Type("restart sleeper");
   ASSERT_TRUE(Eventually([&] {
