@@ -145,6 +145,13 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel) {
   const int font = 15, title_font = 17;
   const cv::Rect plot(area.x + 78, area.y + 34, area.width - 78 - 16, area.height - 34 - 52);
   Range xr = DataRange(panel, true), yr = DataRange(panel, false);
+  if (panel.y_from_zero) {
+    double hi = 0.0;
+    for (const auto& s : panel.series)
+      for (double v : s.y)
+        if (std::isfinite(v)) hi = std::max(hi, v);
+    yr = {0.0, hi > 1e-12 ? 1.05 * hi : 1.0};
+  }
   if (panel.equal_aspect) {
     const double sx = (xr.hi - xr.lo) / plot.width, sy = (yr.hi - yr.lo) / plot.height;
     const double s = std::max(sx, sy);
@@ -319,6 +326,7 @@ cv::Mat RenderAteFigure(const AteResult& r, const std::string& title, const std:
   e.title = "Position error against time";
   e.x_label = "time [s]";
   e.y_label = "error [m]";
+  e.y_from_zero = true;
   e.series.push_back(Series(t, r.errors_m, kErrColor, "|ground truth - estimate|", 2));
   e.series.push_back(Series({t.empty() ? 0.0 : t.front(), t.empty() ? 1.0 : t.back()},
                             {r.error_m.rmse, r.error_m.rmse}, cv::Scalar(150, 150, 150),
@@ -343,12 +351,14 @@ cv::Mat RenderRpeFigure(const RpeResult& r, const std::string& title) {
   a.title = "Relative translation error per segment";
   a.x_label = "segment start time [s]";
   a.y_label = "translation error [m]";
+  a.y_from_zero = true;
   a.series.push_back(Series(t, r.trans_errors_m, kErrColor, "translation", 2));
   DrawPanel(&img, cv::Rect(10, 80, 1480, 400), a);
   PlotPanel b;
   b.title = "Relative rotation error per segment";
   b.x_label = "segment start time [s]";
   b.y_label = "rotation error [deg]";
+  b.y_from_zero = true;
   b.series.push_back(Series(t, r.rot_errors_deg, kRotColor, "rotation", 2));
   DrawPanel(&img, cv::Rect(10, 490, 1480, 400), b);
   return img;

@@ -24,6 +24,7 @@ struct PlotSeries {
 struct PlotPanel {
   std::string title, x_label, y_label;
   bool equal_aspect = false;  ///< same scale on both axes (maps, top-down views)
+  bool y_from_zero = false;   ///< y axis starts at 0 (errors, which are never negative)
   std::vector<PlotSeries> series;
 };
 
