@@ -284,3 +284,36 @@ TEST(Renderer, BadOptionsAreConfigErrors) {
 
 }  // namespace
 }  // namespace evp::render
+
+namespace evp::render {
+namespace {
+
+TEST(Renderer, ColorGroundRendersColorWithEffects) {
+  GroundOptions g;
+  g.color = true;
+  g.procedural.size_px = 512;
+  auto ground = GroundTexture::Load(g);
+  ASSERT_EQ(ground->levels()[0].type(), CV_8UC3);
+  RenderOptions o;
+  o.noise_sigma = 2.0;
+  o.vignetting = 0.2;
+  o.gain = 0.8;
+  Renderer renderer(ground, o);
+  RenderRequest r;
+  r.world_from_camera = testing::DownCamera({0.5, 0.5, 6.0}, 10.0);
+  r.has_exposure = true;
+  r.world_from_camera_open = testing::DownCamera({0.45, 0.5, 6.0}, 10.0);
+  r.world_from_camera_close = testing::DownCamera({0.55, 0.5, 6.0}, 10.0);
+  const cv::Mat img = renderer.Render(r);
+  EXPECT_EQ(img.type(), CV_8UC3);
+  EXPECT_EQ(img.size(), cv::Size(640, 380));
+  const cv::Mat plain = renderer.RenderGeometry(r.world_from_camera);
+  const cv::Scalar a = cv::mean(img), b = cv::mean(plain);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_LT(a[c], 0.85 * b[c]);  // gain 0.8 and vignetting darken every channel
+    EXPECT_GT(a[c], 0.6 * b[c]);
+  }
+}
+
+}  // namespace
+}  // namespace evp::render
