@@ -7,6 +7,7 @@
 #include <mutex>
 #include <thread>
 
+#include "evp/common/options.h"
 #include "evp/common/time.h"
 #include "evp/flight/flight_node.h"
 #include "evp/flight/mission_client.h"
@@ -159,6 +160,16 @@ TEST_F(FlightNodeTest, StopsPromptly) {
   std::printf("node stopped in %.3f s\n", took_s);
   EXPECT_LT(took_s, 0.5);
   EXPECT_GT(node_->telemetry_published(), 5);
+}
+
+TEST(FlightNodeOptions, ExampleConfigIsValidAndStrict) {
+  const char* src = std::getenv("EVP_SOURCE_DIR");
+  ASSERT_NE(src, nullptr);
+  const FlightNodeOptions o = LoadOptionsFile<FlightNodeOptions>(std::string(src) + "/config/flight/sim.yaml");
+  EXPECT_DOUBLE_EQ(o.flight.sensors.gps.denied_from_s, 60.0);
+  FlightNodeOptions bad;
+  EXPECT_THROW(ReadOptions(ParseYaml("flight: {step_hz: 100}\n", "t"), "", &bad), ConfigError);
+  EXPECT_THROW(ReadOptions(ParseYaml("flight: {quad: {mass: 2}}\n", "t"), "", &bad), ConfigError);
 }
 
 TEST(MessageConversion, MissionRoundTripAndUnknownPattern) {
