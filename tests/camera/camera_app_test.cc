@@ -61,11 +61,24 @@ TEST(CameraApp, ConfigFileWithFlagOverrides) {
   EXPECT_NE(run.out.find("images_published: 3"), std::string::npos) << run.out;
 }
 
+TEST(CameraApp, ShippedConfigFileLoads) {
+  TempDir dir;
+  MakeKitti(dir / "seq", 2);
+  const char* src = std::getenv("EVP_SOURCE_DIR");
+  ASSERT_NE(src, nullptr);
+  const ProcessResult r = RunProcess({Camera(), "--config", std::string(src) + "/config/camera/default.yaml",
+                                      "--source", dir / "seq", "--print-config"},
+                                     dir.path());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("jpeg_quality: 90"), std::string::npos) << r.out;
+}
+
 TEST(CameraApp, StopsCleanlyOnSigint) {
   TempDir dir;
   MakeKitti(dir / "seq", 5);
   Child c({Camera(), "--source", dir / "seq", "--loop", "--fps", "30", "--lcm-url", "memq://"}, dir.path());
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(c.WaitForOutput("publishing"));  // start-up (loading OpenCV) can take a while
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   c.Signal(SIGINT);
   const ProcessResult r = c.Wait(20);
   EXPECT_EQ(r.exit_code, 0) << r.err;

@@ -59,6 +59,17 @@ class Child {
     }
   }
   pid_t pid() const { return pid_; }
+  /// Waits up to `timeout_s` until the child's stderr (or stdout) contains `text`.
+  bool WaitForOutput(const std::string& text, double timeout_s = 30) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (ReadFile(err_).find(text) != std::string::npos || ReadFile(out_).find(text) != std::string::npos) {
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a file has no change event here
+    }
+    return false;
+  }
   void Signal(int sig) {
     if (sig == SIGINT) sigint_at_ = std::chrono::steady_clock::now();
     kill(pid_, sig);

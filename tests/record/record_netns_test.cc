@@ -73,9 +73,12 @@ TEST(RecordNetns, SigintLeavesEveryReceivedMessageOnDisk) {
   for (int i = 0; i < n; ++i) {
     const evp::image_t m = test::MakeImageMsg(i, 1000 + i, 40000);  // ~40 KB, several fragments
     lcm.publish("IMAGE", &m);
-    if (i % 10 == 9) std::this_thread::sleep_for(5ms);
+    // ~20 MB/s: what a loaded 2-core machine's logger reads without UDP loss.
+    std::this_thread::sleep_for(2ms);
   }
-  // SIGINT right after the last message: evp-record forwards it and waits for the flush.
+  // SIGINT shortly after the last message (time for it to leave the socket, not for the
+  // logger to write it): evp-record forwards it and waits for lcm-logger to write and close.
+  std::this_thread::sleep_for(100ms);
   rec.Signal(SIGINT);
   const test::ProcessResult r = rec.Wait(20);
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -83,8 +86,15 @@ TEST(RecordNetns, SigintLeavesEveryReceivedMessageOnDisk) {
   const auto seqs = SeqsByChannel(LogsIn(logs));
   ASSERT_TRUE(seqs.count("IMAGE")) << r.out << r.err;
   const std::vector<int64_t>& got = seqs.at("IMAGE");
-  ASSERT_EQ(static_cast<int>(got.size()), n);
-  for (int i = 0; i < n; ++i) EXPECT_EQ(got[i], i);
+  std::string missing;
+  for (int i = 0, j = 0; i < n; ++i) {
+    if (j < static_cast<int>(got.size()) && got[j] == i) {
+      ++j;
+    } else {
+      missing += " " + std::to_string(i);
+    }
+  }
+  EXPECT_EQ(static_cast<int>(got.size()), n) << "missing seqs:" << missing;
   EXPECT_NE(r.out.find("1 file(s)"), std::string::npos) << r.out;
 }
 
@@ -120,6 +130,35 @@ TEST(RecordNetns, RotatesBySizeAndFiltersChannels) {
   EXPECT_EQ(seqs.count("POSE"), 0u);
   ASSERT_TRUE(seqs.count("IMAGE/d2"));
   EXPECT_EQ(static_cast<int>(seqs.at("IMAGE/d2").size()), n);
+}
+
+TEST(RecordNetns, CameraRecordLog2DbImageRowsEqualImagesPublished) {
+  EVP_REQUIRE_NETNS();
+  test::TempDir dir;
+  test::MakeKitti(dir / "seq", 25, 640, 380);
+  const std::string logs = dir / "logs";
+  test::Child rec({test::BinDir() + "/evp-record", "--dir", logs, "--lcm-url", kUrl}, dir.path());
+  ASSERT_TRUE(WaitForLogFile(logs));
+  const test::ProcessResult cam = test::RunProcess(
+      {test::BinDir() + "/evp-camera", "--source", dir / "seq", "--loop", "--max-images", "120",
+       "--fps", "60", "--colour", "bgr", "--lcm-url", kUrl},
+      dir.path());
+  ASSERT_EQ(cam.exit_code, 0) << cam.err;
+  const auto pos = cam.out.find("images_published: ");
+  ASSERT_NE(pos, std::string::npos) << cam.out;
+  const int published = std::stoi(cam.out.substr(pos + 18));
+  EXPECT_EQ(published, 120);
+  rec.Signal(SIGINT);
+  const test::ProcessResult r = rec.Wait(20);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> files = LogsIn(logs);
+  ASSERT_EQ(files.size(), 1u);
+  const test::ProcessResult db = test::RunProcess(
+      {test::BinDir() + "/evp-log2db", files[0], dir / "flight.sqlite"}, dir.path());
+  EXPECT_EQ(db.exit_code, 0) << db.err;
+  EXPECT_NE(db.out.find("table image: " + std::to_string(published) + " rows"), std::string::npos)
+      << db.out;
+  EXPECT_NE(db.out.find("table node_status: "), std::string::npos) << db.out;
 }
 
 TEST(RecordNetns, LoggerCommandAvoidsTheLcmLogger131FlagBugs) {

@@ -52,6 +52,7 @@ constexpr Flag kFlags[] = {
 
 int main(int argc, char** argv) {
   using namespace evp;
+  const StopToken stop = InstallShutdownHandlers();  // first: a SIGINT during start-up stops cleanly too
   std::string config_file;
   std::string log_level = "info";
   bool print_only = false;
@@ -109,7 +110,6 @@ int main(int argc, char** argv) {
   std::cout << "# evp-camera effective config\n" << OptionsToYaml(options) << "\n" << std::flush;
   if (print_only) return 0;
 
-  const StopToken stop = InstallShutdownHandlers();
   std::unique_ptr<camera::ImageSource> source;
   try {
     source = camera::OpenImageSource(options.source);

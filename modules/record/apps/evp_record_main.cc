@@ -23,6 +23,7 @@ event counts are printed. Exit status: 0 clean stop; 1 lcm-logger failed or died
 
 int main(int argc, char** argv) {
   using namespace evp;
+  const StopToken stop = InstallShutdownHandlers();  // first: a SIGINT during start-up stops cleanly too
   record::RecordOptions options;
   std::string log_level = "info";
   try {
@@ -72,7 +73,6 @@ int main(int argc, char** argv) {
   }
   std::cout << "# evp-record effective config\n" << OptionsToYaml(options) << "\n" << std::flush;
 
-  const StopToken stop = InstallShutdownHandlers();
   int status = 0;
   std::vector<std::string> files;
   try {
