@@ -7,8 +7,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <fstream>
 #include <numeric>
 #include <random>
+#include <set>
+#include <sstream>
 
 #include "evp/common/options.h"
 #include "evp/slam/feature/orb_extractor.h"
@@ -558,6 +561,73 @@ TEST(TriangulationMatcherTest, RejectsMatchesNearTheEpipole) {
   };
   EXPECT_EQ(run(324.0f, 325.0f), 0);  // 5 px from the epipole (< 10 px)
   EXPECT_EQ(run(380.0f, 400.0f), 1);  // 80 px away
+}
+
+
+// KITTI 07 ground-truth pose of `frame` as cam_from_world (the file stores world_from_cam).
+bool KittiCamFromWorld(int frame, Eigen::Matrix3d* r, Eigen::Vector3d* t) {
+  const std::string dir = testing::SharedDataDir();
+  std::ifstream in(dir + "/kitti07/poses.txt");
+  std::string line;
+  for (int i = 0; std::getline(in, line); ++i) {
+    if (i != frame) continue;
+    std::istringstream ss(line);
+    Eigen::Matrix<double, 3, 4> m;
+    for (int row = 0; row < 3; ++row) {
+      for (int col = 0; col < 4; ++col) ss >> m(row, col);
+    }
+    *r = m.leftCols<3>().transpose();
+    *t = -(*r) * m.col(3);
+    return static_cast<bool>(ss);
+  }
+  return false;
+}
+
+TEST(TriangulationMatcherTest, KittiFramesWithGroundTruthGeometry) {
+  const cv::Mat a = testing::LoadSharedGray("kitti07/image_0/000000.png");
+  const cv::Mat b = testing::LoadSharedGray("kitti07/image_0/000010.png");
+  Eigen::Matrix3d r1, r2;
+  Eigen::Vector3d t1, t2;
+  if (a.empty() || b.empty() || !KittiCamFromWorld(0, &r1, &t1) || !KittiCamFromWorld(10, &r2, &t2)) {
+    GTEST_SKIP() << "kitti07 not found under $EVP_SHARED_DATA";
+  }
+  Eigen::Matrix3d k;
+  k << 707.0912, 0, 601.8873, 0, 707.0912, 183.1104, 0, 0, 1;
+  OrbOptions oo;
+  oo.num_features = 2000;
+  OrbExtractor orb(oo);
+  std::vector<cv::KeyPoint> k1, k2;
+  cv::Mat d1, d2;
+  ASSERT_TRUE(orb.Extract(a, &k1, &d1));
+  ASSERT_TRUE(orb.Extract(b, &k2, &d2));
+  MatcherOptions mo;
+  std::vector<std::pair<int, int>> m;
+  const Eigen::Matrix3d f = FundamentalFromPoses(r1, t1, r2, t2, k, k);
+  const int n = SearchForTriangulation(mo, orb.scale_levels(), FeatureView(k1, d1), {},
+                                       FeatureView(k2, d2), {}, f, &m);
+  // The same pairs should mostly be the ones an independent descriptor-only matcher with a
+  // strict ratio finds (where it finds anything).
+  std::vector<int> bf;
+  MatcherOptions strict;
+  strict.brute_force_ratio = 0.6;
+  MatchBruteForce(strict, FeatureView(k1, d1), {}, FeatureView(k2, d2), &bf);
+  int both = 0, agree = 0;
+  for (const auto& [i1, i2] : m) {
+    if (bf[i1] < 0) continue;
+    ++both;
+    agree += bf[i1] == i2;
+  }
+  std::printf("kitti 0-10: %d triangulation matches, %d also brute-force matched, %d agree\n", n, both, agree);
+  EXPECT_GT(n, 300);
+  EXPECT_GT(agree, 0.95 * both);
+  // A wrong geometry (keyframe 2 rotated by a further 3 degrees about its vertical axis)
+  // finds far fewer.
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d wrong = FundamentalFromPoses(r1, t1, turn * r2, turn * t2, k, k);
+  const int n_wrong = SearchForTriangulation(mo, orb.scale_levels(), FeatureView(k1, d1), {},
+                                             FeatureView(k2, d2), {}, wrong, &m);
+  std::printf("kitti 0-10 with a 3 deg rotation error: %d matches\n", n_wrong);
+  EXPECT_LT(n_wrong, n / 3);
 }
 
 TEST(MatchBruteForceTest, NoisyPermutedCopies) {

@@ -15,6 +15,7 @@
 #include "evp/slam/feature/orb_extractor.h"
 #include "evp/slam/match/brute_force_matcher.h"
 #include "evp/slam/match/init_matcher.h"
+#include "evp/slam/match/triangulation_matcher.h"
 #include "texture_util.h"
 
 namespace evp::slam {
@@ -113,6 +114,21 @@ TEST_F(OrbTimingTest, Matching) {
   const double bf_ms = TimeMs([&] {
     n_bf = MatchBruteForce(mo, FeatureView(ka, da), {}, FeatureView(kb, db), &matches);
   }, &bf_cpu);
+  // Triangulation search with an approximate forward-motion geometry (timing only).
+  Eigen::Matrix3d k;
+  k << 707.0912, 0, 601.8873, 0, 707.0912, 183.1104, 0, 0, 1;
+  const Eigen::Matrix3d f = FundamentalFromPoses(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(),
+                                                 Eigen::Matrix3d::Identity(),
+                                                 Eigen::Vector3d(0.0, 0.0, -0.1), k, k);
+  std::vector<std::pair<int, int>> pairs;
+  int n_tri = 0;
+  double tri_cpu = 0.0;
+  const double tri_ms = TimeMs([&] {
+    n_tri = SearchForTriangulation(mo, orb.scale_levels(), FeatureView(ka, da), {}, FeatureView(kb, db),
+                                   {}, f, &pairs);
+  }, &tri_cpu);
+  std::printf("[timing] SearchForTriangulation kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, "
+              "CPU %.2f ms\n", ka.size(), kb.size(), n_tri, tri_ms, tri_cpu);
   std::printf("[timing] MatchForInitialization kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, "
               "CPU %.2f ms\n", ka.size(), kb.size(), n_init, init_ms, init_cpu);
   std::printf("[timing] MatchBruteForce kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, CPU %.2f ms\n",

@@ -53,40 +53,50 @@ int SearchForTriangulation(const MatcherOptions& options, const ScaleLevels& sca
   const double ex = has_epipole ? e2.x() / e2.z() : 0.0;
   const double ey = has_epipole ? e2.y() / e2.z() : 0.0;
 
-  // Per kf2 keypoint: level-dependent gates, precomputed.
-  std::vector<int> candidates2;
-  std::vector<float> epi_gate2(n2), epipole_gate2(n2);
+  // Available kf2 keypoints as flat arrays (cache-friendly inner loop), with their
+  // level-dependent gates precomputed.
+  std::vector<int> index2;
+  std::vector<float> x2, y2, epi_gate2, epipole_gate2;
   for (int i2 = 0; i2 < n2; ++i2) {
     if (!available2.empty() && !available2[i2]) continue;
-    const int level = std::clamp(kf2.keypoints[i2].octave, 0, scales.num_levels - 1);
-    candidates2.push_back(i2);
-    epi_gate2[i2] = static_cast<float>(options.triangulation_chi2 * scales.sigma2[level]);
+    const cv::KeyPoint& kp = kf2.keypoints[i2];
+    const int level = std::clamp(kp.octave, 0, scales.num_levels - 1);
+    index2.push_back(i2);
+    x2.push_back(kp.pt.x);
+    y2.push_back(kp.pt.y);
+    epi_gate2.push_back(static_cast<float>(options.triangulation_chi2 * scales.sigma2[level]));
     const double r = options.triangulation_epipole_min_px * scales.scale[level];
-    epipole_gate2[i2] = static_cast<float>(r * r);
+    epipole_gate2.push_back(static_cast<float>(has_epipole ? r * r : -1.0));
   }
+  const int m2 = static_cast<int>(index2.size());
+  const float fex = static_cast<float>(ex), fey = static_cast<float>(ey);
+  std::vector<uint8_t> keep(m2);
 
-  std::vector<int> match12(n1, -1), dist12(n1, INT_MAX);
+  std::vector<int> match12(n1, -1);
   std::vector<int> owner2(n2, -1), owner_distance2(n2, INT_MAX);
   for (int i1 = 0; i1 < n1; ++i1) {
     if (!available1.empty() && !available1[i1]) continue;
     const cv::Point2f& p1 = kf1.keypoints[i1].pt;
-    // Epipolar line in image 2: l = x1^T F12.
+    // Epipolar line in image 2: l = x1^T F12, normalised so that l . x2 is a distance in px.
     const double a = p1.x * f12(0, 0) + p1.y * f12(1, 0) + f12(2, 0);
     const double b = p1.x * f12(0, 1) + p1.y * f12(1, 1) + f12(2, 1);
     const double c = p1.x * f12(0, 2) + p1.y * f12(1, 2) + f12(2, 2);
-    const double norm2 = a * a + b * b;
-    if (!(norm2 > 0.0)) continue;
-    const double inv_norm2 = 1.0 / norm2;
+    const double norm = std::sqrt(a * a + b * b);
+    if (!(norm > 0.0)) continue;
+    const float la = static_cast<float>(a / norm), lb = static_cast<float>(b / norm),
+                lc = static_cast<float>(c / norm);
+    const uint8_t* d1 = kf1.descriptors.ptr<uint8_t>(i1);
     int best = INT_MAX, second = INT_MAX, best_i2 = -1;
-    for (int i2 : candidates2) {
-      const cv::Point2f& p2 = kf2.keypoints[i2].pt;
-      const double num = a * p2.x + b * p2.y + c;
-      if (num * num * inv_norm2 >= epi_gate2[i2]) continue;
-      if (has_epipole) {
-        const double dx = p2.x - ex, dy = p2.y - ey;
-        if (dx * dx + dy * dy < epipole_gate2[i2]) continue;
-      }
-      const int d = HammingDistance(kf1.descriptors, i1, kf2.descriptors, i2);
+    // Geometric gates first, branch-free so that the compiler vectorises them.
+    for (int j = 0; j < m2; ++j) {
+      const float dist = la * x2[j] + lb * y2[j] + lc;
+      const float dx = x2[j] - fex, dy = y2[j] - fey;
+      keep[j] = (dist * dist < epi_gate2[j]) & (dx * dx + dy * dy >= epipole_gate2[j]);
+    }
+    for (int j = 0; j < m2; ++j) {
+      if (!keep[j]) continue;
+      const int i2 = index2[j];
+      const int d = HammingDistance(d1, kf2.descriptors.ptr<uint8_t>(i2));
       if (d < best) {
         second = best;
         best = d;
@@ -104,7 +114,6 @@ int SearchForTriangulation(const MatcherOptions& options, const ScaleLevels& sca
     owner2[best_i2] = i1;
     owner_distance2[best_i2] = best;
     match12[i1] = best_i2;
-    dist12[i1] = best;
   }
 
   if (options.triangulation_check_orientation) {
