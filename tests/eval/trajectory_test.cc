@@ -42,8 +42,16 @@ TEST(Tum, MalformedLinesNameTheLine) {
                       "a.txt:2: timestamp");
   ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 0\n", "a.txt"); }, "a.txt:1: zero quaternion");
   ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 2\n", "a.txt"); }, "a.txt:1: quaternion not unit");
+  ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 1.2\n", "a.txt"); }, "a.txt:1: quaternion not unit");
   ExpectErrorContains([] { ParseTum("1 nan 0 0 0 0 0 1\n", "a.txt"); }, "a.txt:1: not a number");
   ExpectErrorContains([] { ParseTum("# only a comment\n", "a.txt"); }, "a.txt: no poses");
+}
+
+TEST(Tum, SlightlyNonUnitQuaternionsAreNormalizedAndCounted) {
+  const Trajectory t = ParseTum("1 0 0 0 0 0 0 1.0005\n2 0 0 0 0 0 0 1.05\n3 0 0 0 0 0 0.6 0.8\n", "q");
+  EXPECT_EQ(t.renormalized, 1u);
+  EXPECT_NEAR(t.worst_norm_error, 0.05, 1e-12);
+  EXPECT_NEAR(Eigen::Quaterniond(t.poses[1].world_from_camera.linear()).norm(), 1.0, 1e-12);
 }
 
 TEST(Kitti, ParsesRowsWithTimes) {

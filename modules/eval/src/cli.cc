@@ -118,7 +118,14 @@ void AddStats(JsonObject* j, const std::string& prefix, const std::string& unit,
       .Add(prefix + "max" + unit, s.max);
 }
 
-int RunAte(const Args& a, const ReaderRegistry& readers, std::ostream& out) {
+void WarnRenormalized(const Trajectory& t, std::ostream& err) {
+  if (t.renormalized == 0) return;
+  err << "evp-eval: warning: " << t.name << ": " << t.renormalized
+      << " quaternions were not unit (worst |norm - 1| = " << t.worst_norm_error
+      << "); normalized\n";
+}
+
+int RunAte(const Args& a, const ReaderRegistry& readers, std::ostream& out, std::ostream& err) {
   AteOptions o;
   o.max_dt_s = a.Number("max-dt", o.max_dt_s);
   o.offset_s = a.Number("offset", o.offset_s);
@@ -130,6 +137,8 @@ int RunAte(const Args& a, const ReaderRegistry& readers, std::ostream& out) {
   }
   const Trajectory gt = readers.Read(Input(a, "gt"));
   const Trajectory est = readers.Read(Input(a, "est"));
+  WarnRenormalized(gt, err);
+  WarnRenormalized(est, err);
   const AteResult r = ComputeAte(gt, est, o);
   out << "pairs: " << r.error_m.count << " (ground truth " << r.gt_poses << " poses, estimate "
       << r.est_poses << " poses, max_dt " << o.max_dt_s << " s)\n";
@@ -166,7 +175,7 @@ int RunAte(const Args& a, const ReaderRegistry& readers, std::ostream& out) {
   return kExitOk;
 }
 
-int RunRpe(const Args& a, const ReaderRegistry& readers, std::ostream& out) {
+int RunRpe(const Args& a, const ReaderRegistry& readers, std::ostream& out, std::ostream& err) {
   RpeOptions o;
   o.max_dt_s = a.Number("max-dt", o.max_dt_s);
   o.offset_s = a.Number("offset", o.offset_s);
@@ -184,6 +193,8 @@ int RunRpe(const Args& a, const ReaderRegistry& readers, std::ostream& out) {
   }
   const Trajectory gt = readers.Read(Input(a, "gt"));
   const Trajectory est = readers.Read(Input(a, "est"));
+  WarnRenormalized(gt, err);
+  WarnRenormalized(est, err);
   const RpeResult r = ComputeRpe(gt, est, o);
   out << "pairs: " << r.pairs << ", segments: " << r.trans_m.count << " (delta " << o.delta << " "
       << DeltaUnitName(o.unit) << ", step " << o.step << ")\n";
@@ -238,7 +249,7 @@ int RunEvalCommand(const std::vector<std::string>& args, const ReaderRegistry& r
   }
   try {
     const Args a = Parse(args);
-    return a.command == "ate" ? RunAte(a, readers, out) : RunRpe(a, readers, out);
+    return a.command == "ate" ? RunAte(a, readers, out, err) : RunRpe(a, readers, out, err);
   } catch (const UsageError& e) {
     err << "evp-eval: " << e.what() << "\n" << EvalUsage(readers);
     return kExitUsage;

@@ -1,5 +1,6 @@
 #include "evp/eval/trajectory.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -70,13 +71,23 @@ void ForEachDataLine(const std::string& text, const std::string& origin, bool sk
   }
 }
 
+// Quaternion norms within kNormTolerance of 1 are printing precision; up to kNormLimit they are
+// normalized and counted; beyond that the line is an error.
+constexpr double kNormTolerance = 1e-3;
+constexpr double kNormLimit = 0.1;
+
 Eigen::Quaterniond CheckedQuaternion(double w, double x, double y, double z,
-                                     const std::string& origin, int line) {
+                                     const std::string& origin, int line, Trajectory* t) {
   Eigen::Quaterniond q(w, x, y, z);
   const double n = q.norm();
   if (!(n > 1e-6)) Fail(origin, line, "zero quaternion");
-  if (std::abs(n - 1.0) > 1e-2) {
+  const double err = std::abs(n - 1.0);
+  if (err > kNormLimit) {
     Fail(origin, line, "quaternion not unit (norm " + std::to_string(n) + ")");
+  }
+  if (err > kNormTolerance) {
+    ++t->renormalized;
+    t->worst_norm_error = std::max(t->worst_norm_error, err);
   }
   q.normalize();
   return q;
@@ -159,7 +170,7 @@ Trajectory ParseTum(const std::string& text, const std::string& origin) {
     StampedPose p;
     p.t_s = v[0];
     p.world_from_camera.linear() =
-        CheckedQuaternion(v[7], v[4], v[5], v[6], origin, line).toRotationMatrix();
+        CheckedQuaternion(v[7], v[4], v[5], v[6], origin, line, &t).toRotationMatrix();
     p.world_from_camera.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
     AppendIncreasing(&t, p, origin, line);
   });
@@ -221,7 +232,7 @@ Trajectory ParseEuroc(const std::string& text, const std::string& origin) {
     StampedPose p;
     p.t_s = v[0] * 1e-9;
     p.world_from_camera.linear() =
-        CheckedQuaternion(v[4], v[5], v[6], v[7], origin, line).toRotationMatrix();
+        CheckedQuaternion(v[4], v[5], v[6], v[7], origin, line, &t).toRotationMatrix();
     p.world_from_camera.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
     AppendIncreasing(&t, p, origin, line);
   });

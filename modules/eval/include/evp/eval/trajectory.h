@@ -31,6 +31,10 @@ struct StampedPose {
 struct Trajectory {
   std::string name;  ///< where it came from, for messages and legends
   std::vector<StampedPose> poses;
+  /// Quaternions read with a norm off by more than 1e-3 (but at most 0.1) and normalized; the
+  /// reader's caller reports them. Worse ones are errors.
+  std::size_t renormalized = 0;
+  double worst_norm_error = 0.0;
   std::size_t size() const { return poses.size(); }
 };
 
