@@ -3,7 +3,10 @@
 #include <mrpt/gui/CDisplayWindow3D.h>
 #include <mrpt/img/CImage.h>
 #include <mrpt/opengl/CFBORender.h>
+#include <mrpt/system/CObserver.h>
 
+#include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 
@@ -12,6 +15,31 @@
 #include "evp/common/time.h"
 
 namespace evp::gui {
+namespace {
+
+// Tracks the window size (the panels are drawn pixel-exact at it). Called on MRPT's GUI thread.
+class WindowSizeObserver : public mrpt::system::CObserver {
+ public:
+  WindowSizeObserver(int width, int height) : width_(width), height_(height) {}
+  int width() const { return width_; }
+  int height() const { return height_; }
+
+ protected:
+  void OnEvent(const mrpt::system::mrptEvent& e) override {
+    if (e.isOfType<mrpt::gui::mrptEventWindowResize>()) {
+      const auto& r = static_cast<const mrpt::gui::mrptEventWindowResize&>(e);
+      if (r.new_width >= 64 && r.new_height >= 64) {
+        width_ = static_cast<int>(r.new_width);
+        height_ = static_cast<int>(r.new_height);
+      }
+    }
+  }
+
+ private:
+  std::atomic<int> width_, height_;
+};
+
+}  // namespace
 
 void ViewerOptions::Check() const {
   transport.Check();
@@ -97,6 +125,8 @@ int64_t ViewerApp::SendCommand(int8_t type) {
 int ViewerApp::RunWindow(const StopToken& stop) {
   const WindowOptions& w = options_.window;
   auto win = mrpt::gui::CDisplayWindow3D::Create(Title(), w.width, w.height);
+  WindowSizeObserver size(w.width, w.height);
+  size.observeBegin(*win);
   win->setMinRange(0.05f);
   win->setMaxRange(20000.0f);
   ViewFit fit;
@@ -106,6 +136,7 @@ int ViewerApp::RunWindow(const StopToken& stop) {
   win->setCameraElevationDeg(static_cast<float>(fit.elevation_deg));
   StartBusThread();
   double fitted_distance_m = 0.0;  // 0 = not framed yet
+  std::array<double, 3> fitted_target{0, 0, 0};
   const auto period =
       std::chrono::microseconds(static_cast<int64_t>(std::llround(1e6 / w.render_rate_hz)));
   while (!stop.StopRequested() && win->isOpen()) {
@@ -122,12 +153,18 @@ int ViewerApp::RunWindow(const StopToken& stop) {
     }
     auto snap = model_.Snapshot(now);
     // Build outside the lock, swap inside it.
-    mrpt::opengl::COpenGLScene::Ptr scene = builder_.Build(*snap, w.width, w.height);
-    // Frame the flight at the start and again whenever it has outgrown the view by 30 %
+    mrpt::opengl::COpenGLScene::Ptr scene = builder_.Build(*snap, size.width(), size.height());
+    // Frame the flight at the start and again whenever it has outgrown the view (15 % larger
+    // or its centre moved by a tenth of the viewing distance)
     // (or on 'f'); the user's azimuth and elevation are kept.
     if (snap->has_pose || snap->has_truth_camera) {
       const ViewFit f = FitView(*snap);
-      if (refit || fitted_distance_m <= 0 || f.distance_m > 1.3 * fitted_distance_m) {
+      const double moved_m = std::hypot(f.target_m[0] - fitted_target[0],
+                                        f.target_m[1] - fitted_target[1],
+                                        f.target_m[2] - fitted_target[2]);
+      if (refit || fitted_distance_m <= 0 || f.distance_m > 1.15 * fitted_distance_m ||
+          moved_m > 0.1 * fitted_distance_m) {
+        fitted_target = f.target_m;
         win->setCameraPointingToPoint(f.target_m[0], f.target_m[1], f.target_m[2]);
         win->setCameraZoom(static_cast<float>(f.distance_m));
         fitted_distance_m = f.distance_m;
@@ -144,6 +181,7 @@ int ViewerApp::RunWindow(const StopToken& stop) {
   }
   spdlog::info(stop.StopRequested() ? "stop requested" : "window closed");
   StopBusThread();
+  size.observeEnd(*win);
   win.reset();
   return 0;
 }
