@@ -5,6 +5,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <fcntl.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -402,6 +403,81 @@ TEST(Mavlink, BridgeOverUdpAgainstNodeMavlink) {
   EXPECT_EQ(tm.poses_received, 3);
   EXPECT_EQ(tm.poses_rejected, 1);
   EXPECT_GE(bridge.counters().Get("mavlink.rx.ok"), 6);
+}
+
+TEST(Mavlink, BridgeOverASerialLine) {
+  if (!NodeMavlinkReady()) GTEST_SKIP() << "node is not installed";
+  const std::string ap_file = ::testing::TempDir() + "/autopilot_serial.bin";
+  ASSERT_EQ(std::system(("node " + CheckScript() + "/check.js encode " + ap_file + " > /dev/null").c_str()), 0);
+  const std::vector<uint8_t> autopilot_bytes = ReadFile(ap_file);
+  // A pseudo-terminal stands in for the autopilot's serial port.
+  const int master = posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(grantpt(master), 0);
+  ASSERT_EQ(unlockpt(master), 0);
+  const std::string slave = ptsname(master);
+
+  transport::TransportOptions t;
+  t.lcm_url = "memq://";
+  transport::Bus bus(t);
+  std::mutex mutex;
+  std::vector<evp::telemetry_t> telemetry;
+  bus.Subscribe<evp::telemetry_t>(channels::kTelemetry, [&](const evp::telemetry_t& m, const transport::RxInfo&) {
+    std::lock_guard<std::mutex> l(mutex);
+    telemetry.push_back(m);
+  });
+  MavlinkBridgeOptions o;
+  o.serial_device = slave;
+  o.serial_baud = 115200;
+  MavlinkBridge bridge(o, &bus);
+  StopToken stop;
+  std::thread runner([&] { bridge.Run(stop); });
+  // The autopilot's bytes in small pieces, as a serial line delivers them.
+  for (std::size_t i = 0; i < autopilot_bytes.size(); i += 7) {
+    const std::size_t n = std::min<std::size_t>(7, autopilot_bytes.size() - i);
+    ASSERT_EQ(write(master, autopilot_bytes.data() + i, n), static_cast<ssize_t>(n));
+  }
+  evp::pose_t p{};
+  p.header.utime = WallTimeUs();
+  p.header.frame_id = "world";
+  p.frame_convention = evp::pose_t::FRAME_WORLD_METRIC;
+  p.tracking_state = evp::pose_t::STATE_OK;
+  const Eigen::Quaterniond wc = BodyFromCameraRotation();
+  p.orientation_wxyz[0] = wc.w();
+  p.orientation_wxyz[1] = wc.x();
+  p.orientation_wxyz[2] = wc.y();
+  p.orientation_wxyz[3] = wc.z();
+  p.position_m[0] = 1;
+  p.position_sigma_m = -1;  // unknown: covariance[0] NaN
+  bus.Publish(channels::kPose, p);
+  std::vector<uint8_t> out;
+  const int64_t end = MonotonicUs() + 1200000;
+  while (MonotonicUs() < end) {
+    pollfd pf{master, POLLIN, 0};
+    if (poll(&pf, 1, 20) <= 0) continue;
+    uint8_t buf[1024];
+    const ssize_t n = read(master, buf, sizeof(buf));
+    if (n > 0) out.insert(out.end(), buf, buf + n);
+  }
+  stop.RequestStop();
+  runner.join();
+  close(master);
+  const std::vector<Fields> rows = NodeDecode(out);
+  ASSERT_GE(rows.size(), 3u);
+  EXPECT_EQ(rows.back().at("crc_errors"), "0");
+  bool saw_vpe = false;
+  for (const Fields& r : rows) {
+    if (r.count("msgid") && r.at("msgid") == "102") {
+      saw_vpe = true;
+      EXPECT_NEAR(D(r, "y"), 1.0, 1e-6);  // east
+      EXPECT_TRUE(std::isnan(Array(r, "covariance")[0]));
+    }
+  }
+  EXPECT_TRUE(saw_vpe);
+  std::lock_guard<std::mutex> l(mutex);
+  ASSERT_FALSE(telemetry.empty());
+  EXPECT_NEAR(telemetry.back().range_m, 7.25, 1e-9);
+  EXPECT_EQ(bridge.counters().Get("mavlink.rx.ok"), 6);
 }
 
 }  // namespace

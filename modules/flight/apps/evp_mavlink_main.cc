@@ -14,6 +14,7 @@ constexpr const char* kUsage = R"(usage: evp-mavlink [options]
   --local-port N       UDP port to listen on for the autopilot (default 14540)
   --remote HOST:PORT   where the autopilot listens (default 127.0.0.1:14580; port 0 = reply
                        to the last sender)
+  --serial DEV[:BAUD]  use a serial line instead of UDP (default baud 57600)
   --output O           vision_position_estimate | odometry | both
   --sysid N --compid N our MAVLink ids (default 1, 197)
   --lcm-url URL        LCM URL (default $LCM_DEFAULT_URL)
@@ -22,7 +23,7 @@ constexpr const char* kUsage = R"(usage: evp-mavlink [options]
   --print-config       print the effective config and exit
 POSE -> VISION_POSITION_ESTIMATE / ODOMETRY (NED/FRD); autopilot HEARTBEAT, ATTITUDE,
 LOCAL_POSITION_NED, DISTANCE_SENSOR, GPS_RAW_INT, SYS_STATUS -> TELEMETRY.
-Exit status: 0 stopped; 2 bad options; 4 the bus or the socket cannot be opened.
+Exit status: 0 stopped; 2 bad options; 4 the bus, the socket or the serial line cannot be opened.
 )";
 }  // namespace
 
@@ -53,6 +54,11 @@ int main(int argc, char** argv) {
         if (colon == std::string::npos) throw ConfigError("--remote needs HOST:PORT");
         overrides["remote_host"] = v.substr(0, colon);
         overrides["remote_port"] = v.substr(colon + 1);
+      } else if (a == "--serial") {
+        const std::string v = value();
+        const auto colon = v.rfind(':');
+        overrides["serial_device"] = v.substr(0, colon);
+        if (colon != std::string::npos) overrides["serial_baud"] = v.substr(colon + 1);
       } else if (a == "--output") {
         overrides["output"] = value();
       } else if (a == "--sysid") {
@@ -100,7 +106,11 @@ int main(int argc, char** argv) {
     std::cerr << "evp-mavlink: " << e.what() << "\n";
     return 4;
   }
-  spdlog::info("bridging {} <-> UDP :{}", bus->url(), bridge->local_port());
+  if (options.serial_device.empty()) {
+    spdlog::info("bridging {} <-> UDP :{}", bus->url(), bridge->local_port());
+  } else {
+    spdlog::info("bridging {} <-> {} at {} baud", bus->url(), options.serial_device, options.serial_baud);
+  }
   bridge->Run(stop);
   std::cout << "evp-mavlink: " << bridge->counters().Get("poses.forwarded") << " poses forwarded, "
             << bridge->counters().Get("mavlink.rx.ok") << " autopilot messages\n";

@@ -3,7 +3,9 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <fcntl.h>
 #include <sys/socket.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -27,6 +29,20 @@ constexpr uint8_t kMavStateActive = 4;
 constexpr uint8_t kModeFlagSafetyArmed = 128;
 constexpr int kPollMs = 10;
 
+speed_t BaudConstant(int baud) {
+  switch (baud) {
+    case 9600: return B9600;
+    case 19200: return B19200;
+    case 38400: return B38400;
+    case 57600: return B57600;
+    case 115200: return B115200;
+    case 230400: return B230400;
+    case 460800: return B460800;
+    case 921600: return B921600;
+    default: return B0;
+  }
+}
+
 sockaddr_in MakeAddr(const std::string& host, int port) {
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -49,6 +65,7 @@ void MavlinkBridgeOptions::Check() const {
                    "rates must be > 0");
   EVP_CONFIG_CHECK(autopilot_timeout_s > 0, "autopilot_timeout_s must be > 0");
   EVP_CONFIG_CHECK(camera_offset_m.size() == 3, "camera_offset_m needs 3 values");
+  EVP_CONFIG_CHECK(BaudConstant(serial_baud) != B0, "serial_baud: unsupported rate");
   MakeAddr(local_host, local_port);
   MakeAddr(remote_host, remote_port);
   transport.Check();
@@ -56,6 +73,39 @@ void MavlinkBridgeOptions::Check() const {
 
 MavlinkBridge::MavlinkBridge(const MavlinkBridgeOptions& options, transport::Bus* bus)
     : options_(options), bus_(bus), status_(bus, "evp-mavlink") {
+  if (serial()) {
+    OpenSerial();
+  } else {
+    OpenUdp();
+  }
+  bus_->Subscribe<evp::pose_t>(
+      channels::kPose, [this](const evp::pose_t& p, const transport::RxInfo&) { poses_.Push(p); },
+      100);
+}
+
+void MavlinkBridge::OpenSerial() {
+  fd_ = open(options_.serial_device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd_ < 0) {
+    throw std::runtime_error("cannot open " + options_.serial_device + ": " + std::strerror(errno));
+  }
+  termios tio{};
+  if (tcgetattr(fd_, &tio) != 0) {
+    const std::string why = std::strerror(errno);
+    close(fd_);
+    throw std::runtime_error(options_.serial_device + " is not a serial line: " + why);
+  }
+  cfmakeraw(&tio);
+  tio.c_cflag |= CLOCAL | CREAD;
+  cfsetispeed(&tio, BaudConstant(options_.serial_baud));
+  cfsetospeed(&tio, BaudConstant(options_.serial_baud));
+  if (tcsetattr(fd_, TCSANOW, &tio) != 0) {
+    const std::string why = std::strerror(errno);
+    close(fd_);
+    throw std::runtime_error("cannot configure " + options_.serial_device + ": " + why);
+  }
+}
+
+void MavlinkBridge::OpenUdp() {
   fd_ = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
   const sockaddr_in local = MakeAddr(options_.local_host, options_.local_port);
@@ -74,9 +124,6 @@ MavlinkBridge::MavlinkBridge(const MavlinkBridgeOptions& options, transport::Bus
     remote_addr_.assign(reinterpret_cast<const uint8_t*>(&r),
                         reinterpret_cast<const uint8_t*>(&r) + sizeof(r));
   }
-  bus_->Subscribe<evp::pose_t>(
-      channels::kPose, [this](const evp::pose_t& p, const transport::RxInfo&) { poses_.Push(p); },
-      100);
 }
 
 MavlinkBridge::~MavlinkBridge() {
@@ -84,16 +131,18 @@ MavlinkBridge::~MavlinkBridge() {
 }
 
 void MavlinkBridge::SendFrame(uint32_t msgid, const std::vector<uint8_t>& payload) {
-  if (remote_addr_.empty()) {
+  if (!serial() && remote_addr_.empty()) {
     counters().Add("mavlink.tx.no_peer");
     return;
   }
   const std::vector<uint8_t> f =
       mavlink::EncodeV2(seq_++, static_cast<uint8_t>(options_.sysid),
                         static_cast<uint8_t>(options_.compid), msgid, payload);
-  const ssize_t n = sendto(fd_, f.data(), f.size(), 0,
-                           reinterpret_cast<const sockaddr*>(remote_addr_.data()),
-                           static_cast<socklen_t>(remote_addr_.size()));
+  const ssize_t n =
+      serial() ? write(fd_, f.data(), f.size())
+               : sendto(fd_, f.data(), f.size(), 0,
+                        reinterpret_cast<const sockaddr*>(remote_addr_.data()),
+                        static_cast<socklen_t>(remote_addr_.size()));
   counters().Add(n == static_cast<ssize_t>(f.size()) ? "mavlink.tx.ok" : "mavlink.tx.error");
 }
 
@@ -137,15 +186,17 @@ void MavlinkBridge::Receive() {
   while (true) {
     sockaddr_in from{};
     socklen_t len = sizeof(from);
-    const ssize_t n = recvfrom(fd_, buf, sizeof(buf), 0, reinterpret_cast<sockaddr*>(&from), &len);
+    const ssize_t n = serial() ? read(fd_, buf, sizeof(buf))
+                               : recvfrom(fd_, buf, sizeof(buf), 0,
+                                          reinterpret_cast<sockaddr*>(&from), &len);
     if (n <= 0) break;
-    if (options_.remote_port == 0) {
+    if (!serial() && options_.remote_port == 0) {
       remote_addr_.assign(reinterpret_cast<const uint8_t*>(&from),
                           reinterpret_cast<const uint8_t*>(&from) + sizeof(from));
     }
     std::vector<mavlink::Frame> frames;
     const int64_t crc_before = parser_.crc_errors();
-    parser_.Feed(buf, static_cast<std::size_t>(n), &frames, /*end_of_datagram=*/true);
+    parser_.Feed(buf, static_cast<std::size_t>(n), &frames, /*end_of_datagram=*/!serial());
     if (parser_.crc_errors() > crc_before) counters().Add("mavlink.rx.bad_crc", parser_.crc_errors() - crc_before);
     for (const mavlink::Frame& f : frames) {
       if (f.sysid == options_.sysid && f.compid == options_.compid) continue;  // our own echo

@@ -1,6 +1,6 @@
 #pragma once
 /// evp-mavlink's node: POSE -> VISION_POSITION_ESTIMATE and/or ODOMETRY to an autopilot over
-/// UDP (MAVLink 2, own HEARTBEAT at 1 Hz), and the autopilot's HEARTBEAT, ATTITUDE,
+/// UDP or a serial line (MAVLink 2, own HEARTBEAT at 1 Hz), and the autopilot's HEARTBEAT, ATTITUDE,
 /// LOCAL_POSITION_NED, DISTANCE_SENSOR, GPS_RAW_INT, SYS_STATUS -> TELEMETRY.
 ///
 /// Threads: Run() spins the bus on a second thread (POSE into a bounded drop-oldest queue); the
@@ -22,6 +22,8 @@
 namespace evp::flight {
 
 struct MavlinkBridgeOptions {
+  std::string serial_device = "";       ///< e.g. /dev/ttyACM0; "" = UDP (the fields below)
+  int serial_baud = 57600;              ///< 9600 | 19200 | 38400 | 57600 | 115200 | 230400 | 460800 | 921600
   std::string local_host = "0.0.0.0";   ///< address to bind
   int local_port = 14540;               ///< UDP port the autopilot sends to (PX4 offboard link)
   std::string remote_host = "127.0.0.1";
@@ -39,6 +41,8 @@ struct MavlinkBridgeOptions {
 
   template <class V>
   void Fields(V& v) {
+    v("serial_device", serial_device, "\"\" = UDP");
+    v("serial_baud", serial_baud, "baud");
     v("local_host", local_host, "");
     v("local_port", local_port, "");
     v("remote_host", remote_host, "");
@@ -59,7 +63,8 @@ struct MavlinkBridgeOptions {
 
 class MavlinkBridge {
  public:
-  /// Opens the UDP socket (throws std::runtime_error if it cannot) and subscribes to POSE.
+  /// Opens the serial line or the UDP socket (throws std::runtime_error if it cannot) and
+  /// subscribes to POSE.
   MavlinkBridge(const MavlinkBridgeOptions& options, transport::Bus* bus);
   ~MavlinkBridge();
   MavlinkBridge(const MavlinkBridge&) = delete;
@@ -77,6 +82,9 @@ class MavlinkBridge {
   void SendFrame(uint32_t msgid, const std::vector<uint8_t>& payload);
   void ForwardPose(const evp::pose_t& pose);
   void Receive();
+  void OpenSerial();
+  void OpenUdp();
+  bool serial() const { return !options_.serial_device.empty(); }
 
   MavlinkBridgeOptions options_;
   transport::Bus* bus_;
