@@ -189,6 +189,51 @@ TEST(Failsafe, GpsLossWithoutEstimationHoversThenLands) {
   EXPECT_EQ(sim.state(), MissionState::kLanded);
 }
 
+TEST(Failsafe, MayHoldOnGpsWhenAllowed) {
+  FlightOptions o;
+  o.seed = 48;
+  o.failsafe.allow_gps = true;
+  FlightSim sim(o);
+  TruePoseFeed feed(&sim, 30, 0.08, 0.02, 12);
+  auto tick = [&] { feed.Tick(); };
+  RunFor(&sim, 0.5, tick);
+  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  RunFor(&sim, 15, tick);
+  ASSERT_EQ(sim.source(), PositionSource::kVision);
+  feed.enabled = false;
+  RunUntil(&sim, 5, [&] { return sim.state() == MissionState::kFailsafe; }, tick);
+  ASSERT_EQ(sim.state(), MissionState::kFailsafe);
+  RunFor(&sim, 0.1, tick);
+  EXPECT_EQ(sim.source(), PositionSource::kGps);
+  const Eigen::Vector3d hold = sim.reference().position_m;
+  double worst = 0;
+  RunUntil(&sim, 10, [&] { return sim.state() != MissionState::kFailsafe; }, [&] {
+    worst = std::max(worst, (sim.truth().position_m.head<2>() - hold.head<2>()).norm());
+  });
+  EXPECT_EQ(sim.state(), MissionState::kLanding);
+  EXPECT_LT(worst, 2.5);  // braking from 2 m/s plus GPS error
+}
+
+TEST(Failsafe, NoPoseWithinTheAcquireTimeout) {
+  FlightOptions o;
+  o.seed = 49;
+  o.failsafe.acquire_timeout_s = 5;
+  FlightSim sim(o);
+  RunFor(&sim, 0.5);
+  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  RunFor(&sim, 3);
+  EXPECT_EQ(sim.state(), MissionState::kTakingOff);
+  EXPECT_EQ(sim.source(), PositionSource::kGps);  // waiting for the estimate
+  RunUntil(&sim, 5, [&] { return sim.state() == MissionState::kFailsafe; });
+  EXPECT_EQ(sim.state(), MissionState::kFailsafe);
+  EXPECT_NEAR(sim.elapsed_s(), 0.5 + 5.0, 0.05);
+  EXPECT_NE(sim.failsafe_reason().find("no usable metric pose"), std::string::npos);
+}
+
 TEST(Failsafe, StaleAndInvalidPosesAreRejected) {
   FlightSim sim(GpsDeniedAfter(100.0, 47));
   RunFor(&sim, 2.0);
