@@ -81,11 +81,14 @@ std::shared_ptr<const GroundTexture> GroundTexture::Build(cv::Mat image,
     cv::pyrDown(prev, next);
     t->levels_.push_back(next);
   }
-  for (const cv::Mat& level : t->levels_) {
+  for (cv::Mat& level : t->levels_) {
     cv::Mat padded;
     cv::copyMakeBorder(level, padded, kPadPx, kPadPx, kPadPx, kPadPx, t->border_mode_,
                        cv::Scalar::all(t->border_value_));
     t->padded_levels_.push_back(padded);
+    // The level itself becomes a view into its padded copy (one copy in memory). OpenCV's warps
+    // keep to a view's bounds.
+    level = padded(cv::Rect(kPadPx, kPadPx, level.cols, level.rows));
     if (t->border_mode_ == cv::BORDER_WRAP) {
       const int m = kWrapMarginPx;
       const int nx = 2 * ((m + level.cols - 1) / level.cols) + 1;
