@@ -16,4 +16,4 @@ if(XVFB_RUN AND Java_JAVAC_EXECUTABLE)
   set_tests_properties(evp_spy_check PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 LABELS "netns;gui")
 endif()
 evp_add_test(camera_stream_test SOURCES camera_stream_test.cc
-  LINKS evp_camera evp_test_support LABELS netns TIMEOUT 120)
+  LINKS evp_camera_node evp_test_support LABELS netns TIMEOUT 120)

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <thread>
 
+#include "evp/camera/camera_node.h"
 #include "evp/camera/sources.h"
 #include "evp/common/time.h"
 #include "support/netns.h"
@@ -107,6 +108,23 @@ TEST(CameraStream, ReadsAnHttpMjpegStreamThenReportsItsLoss) {
   // The server closed after its frames: the stream is gone, which is an error, not an end.
   EXPECT_EQ(st, SourceStatus::kError) << why;
   EXPECT_FALSE(why.empty());
+}
+
+TEST(CameraStream, NodeReportsALostStreamAsSourceError) {
+  EVP_REQUIRE_NETNS();
+  MjpegServer server(15);
+  CameraNodeOptions o;
+  o.source.path = "http://127.0.0.1:" + std::to_string(server.port()) + "/video";
+  o.source.read_timeout_s = 2;
+  o.source.max_read_failures = 2;
+  o.fps = 0;
+  o.transport.lcm_url = "memq://";
+  transport::Bus bus(o.transport);
+  CameraNode node(o, &bus, OpenImageSource(o.source));
+  EXPECT_EQ(node.Run(StopToken()), CameraNode::Result::kSourceError);
+  EXPECT_GE(node.images_published(), 5);
+  EXPECT_EQ(node.counters().Get("source.error"), 1);
+  EXPECT_NE(node.last_error().find("giving up"), std::string::npos) << node.last_error();
 }
 
 TEST(CameraStream, UnreachableUrlIsASourceError) {
