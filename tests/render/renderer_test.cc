@@ -144,15 +144,21 @@ TEST(Renderer, WrapBorderTilesTheGround) {
   g.metres_per_px = 0.005;
   g.procedural.size_px = 512;  // 2.56 m
   auto ground = GroundTexture::Load(g);
-  RenderOptions o;
-  Renderer renderer(ground, o);
-  const cv::Mat a = renderer.RenderGeometry(DownCamera({0.3, 0.1, 1.0}, 0.0));
-  const cv::Mat b = renderer.RenderGeometry(DownCamera({0.3 + 2.56, 0.1 - 2.56, 1.0}, 0.0));
-  cv::Mat diff;
-  cv::absdiff(a, b, diff);
-  double max_diff = 0;
-  cv::minMaxLoc(diff, nullptr, &max_diff);
-  EXPECT_LE(max_diff, 2.0);
+  for (const double k1 : {0.0, -0.1}) {  // pre-tiled warp, and per-pixel maps with folding
+    RenderOptions o;
+    o.camera.k1 = k1;
+    Renderer renderer(ground, o);
+    // Whole tiles apart (2.56 m): the same view. Far from the first tile, and seeing more than
+    // a tile (6 m up: 9 x 5.4 m).
+    for (const double h : {1.0, 6.0}) {
+      const cv::Mat a = renderer.RenderGeometry(DownCamera({0.3, 0.1, h}, 20.0));
+      const cv::Mat b =
+          renderer.RenderGeometry(DownCamera({0.3 + 3 * 2.56, 0.1 - 5 * 2.56, h}, 20.0));
+      double max_diff = 0;
+      cv::minMaxLoc(cv::abs(a - b) + cv::abs(b - a), nullptr, &max_diff);
+      EXPECT_LE(max_diff, 2.0) << "k1 " << k1 << " altitude " << h;
+    }
+  }
 }
 
 std::shared_ptr<const GroundTexture> Procedural() {
