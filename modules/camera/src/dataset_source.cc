@@ -241,12 +241,18 @@ SourceStatus DatasetSource::Next(SourceFrame* frame, std::string* error) {
   }
   const std::size_t i = next_++;
   const DatasetEntry& e = entries_[i];
-  std::ifstream in(e.path, std::ios::binary);
-  if (!in) {
+  std::ifstream in(e.path, std::ios::binary | std::ios::ate);
+  const std::streamoff size = in ? static_cast<std::streamoff>(in.tellg()) : -1;
+  if (size < 0) {
     *error = "cannot read " + e.path;
     return SourceStatus::kSkip;
   }
-  buffer_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  buffer_.resize(static_cast<std::size_t>(size));
+  in.seekg(0);
+  if (size > 0 && !in.read(buffer_.data(), size)) {
+    *error = "cannot read " + e.path + " (read error)";
+    return SourceStatus::kSkip;
+  }
   cv::Mat img;
   if (!buffer_.empty()) {
     try {
