@@ -691,3 +691,27 @@ TEST(MatcherOptionsTest, ChecksAndYaml) {
 
 }  // namespace
 }  // namespace evp::slam
+
+namespace evp::slam {
+namespace {
+
+TEST(MatcherDeathTest, MisuseAborts) {
+  // Programmer errors (inconsistent sizes, wrong descriptor type, no grid) abort loudly.
+  std::vector<cv::KeyPoint> kps = {Kp(10, 10, 0, 0)};
+  const cv::Mat good(1, 32, CV_8U, cv::Scalar(0));
+  const cv::Mat floats(1, 32, CV_32F, cv::Scalar(0));
+  FeatureGrid grid(kBounds);
+  grid.Assign(kps);
+  std::vector<int> m;
+  const std::vector<ProjectionQuery> q(1);
+  EXPECT_DEATH(SearchByProjection(MatcherOptions{}, q, floats, FeatureView(kps, good, &grid), nullptr, &m), "");
+  EXPECT_DEATH(SearchByProjection(MatcherOptions{}, q, good, FeatureView(kps, good, nullptr), nullptr, &m), "");
+  std::vector<cv::Point2f> prev;  // wrong size
+  EXPECT_DEATH(MatchForInitialization(MatcherOptions{}, FeatureView(kps, good), FeatureView(kps, good, &grid),
+                                      &prev, &m),
+               "");
+  EXPECT_DEATH(MatchBruteForce(MatcherOptions{}, FeatureView(kps, good), {true, false}, FeatureView(kps, good), &m), "");
+}
+
+}  // namespace
+}  // namespace evp::slam

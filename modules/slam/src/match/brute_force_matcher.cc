@@ -65,7 +65,10 @@ int MatchBruteForce(const MatcherOptions& options, const FeatureView& query,
                     const std::vector<bool>& query_mask, const FeatureView& train,
                     std::vector<int>* matches) {
   const int nq = query.descriptors.rows, nt = train.descriptors.rows;
-  if (!query_mask.empty() && static_cast<int>(query_mask.size()) != nq) std::abort();
+  if ((!query_mask.empty() && static_cast<int>(query_mask.size()) != nq) ||
+      !IsDescriptorMatrix(query.descriptors, nq) || !IsDescriptorMatrix(train.descriptors, nt)) {
+    std::abort();
+  }
   matches->assign(nq, -1);
   std::vector<int> owner(nt, -1), owner_distance(nt, INT_MAX);
   int count = 0;

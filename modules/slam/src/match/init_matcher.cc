@@ -12,7 +12,10 @@ int MatchForInitialization(const MatcherOptions& options, const FeatureView& fra
                            const FeatureView& frame2, std::vector<cv::Point2f>* prev_matched,
                            std::vector<int>* matches12) {
   const int n1 = frame1.size(), n2 = frame2.size();
-  if (frame2.grid == nullptr || static_cast<int>(prev_matched->size()) != n1) std::abort();
+  if (frame2.grid == nullptr || static_cast<int>(prev_matched->size()) != n1 ||
+      !IsDescriptorMatrix(frame1.descriptors, n1) || !IsDescriptorMatrix(frame2.descriptors, n2)) {
+    std::abort();
+  }
   matches12->assign(n1, -1);
   std::vector<int> matched21(n2, -1);
   std::vector<int> distance21(n2, INT_MAX);

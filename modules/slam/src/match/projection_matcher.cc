@@ -29,7 +29,8 @@ int Search(const MatcherOptions& options, const SearchRule& rule,
            const std::vector<ProjectionQuery>& queries, const cv::Mat& query_descriptors,
            const FeatureView& frame, const std::vector<bool>* taken, std::vector<int>* matches) {
   const int nq = static_cast<int>(queries.size());
-  if (frame.grid == nullptr || query_descriptors.rows < nq ||
+  if (frame.grid == nullptr || !IsDescriptorMatrix(query_descriptors, nq) ||
+      !IsDescriptorMatrix(frame.descriptors, frame.size()) ||
       (taken != nullptr && static_cast<int>(taken->size()) != frame.size())) {
     std::abort();
   }

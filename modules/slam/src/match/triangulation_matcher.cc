@@ -41,7 +41,8 @@ int SearchForTriangulation(const MatcherOptions& options, const ScaleLevels& sca
                            std::vector<std::pair<int, int>>* matches) {
   const int n1 = kf1.size(), n2 = kf2.size();
   if ((!available1.empty() && static_cast<int>(available1.size()) != n1) ||
-      (!available2.empty() && static_cast<int>(available2.size()) != n2)) {
+      (!available2.empty() && static_cast<int>(available2.size()) != n2) ||
+      !IsDescriptorMatrix(kf1.descriptors, n1) || !IsDescriptorMatrix(kf2.descriptors, n2)) {
     std::abort();
   }
   matches->clear();

@@ -25,13 +25,14 @@ class OrbExtractor {
   explicit OrbExtractor(const OrbOptions& options);
 
   /// Extracts features from `gray` (CV_8UC1, any stride, at least min_image_size() in each
-  /// dimension). On success returns true and fills `keypoints` (level-0 pixel coordinates of
-  /// the raw, distorted image; octave = pyramid level; angle in degrees [0, 360); size =
-  /// patch_size * scale; response = FAST score). A level-l pixel (x_l, y_l) maps to level 0
-  /// pixel-centre aligned, as cv::resize samples: x_0 = (x_l + 0.5) * w_0 / w_l - 0.5 (same
-  /// for y), where level l is w_0 / s^l rounded wide and `descriptors` (keypoints.size() x 32,
-  /// CV_8U, row i describes keypoints[i]). Keypoints are ordered by level, then by quadtree
-  /// node. On bad input (empty, wrong type or too small) returns false, clears the outputs and
+  /// dimension). On success returns true and fills `keypoints` and `descriptors`:
+  /// - keypoints: level-0 pixel coordinates of the raw (distorted) image; octave = pyramid
+  ///   level; angle in degrees [0, 360); size = patch_size * scale; response = FAST score.
+  ///   Ordered by level, then by quadtree node. A level-l pixel maps to level 0 pixel-centre
+  ///   aligned, as cv::resize samples: x_0 = (x_l + 0.5) * w_0 / w_l - 0.5 (same for y), with
+  ///   w_l = round(w_0 / s^l) the width of level l.
+  /// - descriptors: keypoints.size() x 32, CV_8U; row i describes keypoints[i].
+  /// On bad input (empty, wrong type or too small) returns false, clears the outputs and
   /// writes the reason to `error` if given; never throws or aborts for bad images.
   bool Extract(const cv::Mat& gray, std::vector<cv::KeyPoint>* keypoints, cv::Mat* descriptors,
                std::string* error = nullptr);

@@ -34,6 +34,12 @@ inline int HammingDistance(const uint8_t* a, const uint8_t* b) {
   return dist;
 }
 
+/// True if `d` holds at least `rows` ORB descriptors (CV_8UC1, 32 columns); any matrix passes
+/// for rows == 0. The matchers abort on violations (a programmer error, not bad input).
+inline bool IsDescriptorMatrix(const cv::Mat& d, int rows) {
+  return rows == 0 || (d.type() == CV_8UC1 && d.cols == 32 && d.rows >= rows);
+}
+
 /// Hamming distance between row `row_a` of `a` and row `row_b` of `b` (N x 32 CV_8U each).
 inline int HammingDistance(const cv::Mat& a, int row_a, const cv::Mat& b, int row_b) {
   return HammingDistance(a.ptr<uint8_t>(row_a), b.ptr<uint8_t>(row_b));
