@@ -2,11 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "eval_test_util.h"
@@ -45,8 +44,8 @@ class EvalCli : public ::testing::Test {
 TEST_F(EvalCli, AteSim3PrintsTheFiguresAndWritesJsonAndPlot) {
   const std::string json = ::testing::TempDir() + "/evp_eval_ate.json";
   const std::string png = ::testing::TempDir() + "/evp_eval_ate.png";
-  const CliRun r = Eval({"ate", "--gt", gt_, "--est", est_, "--align", "sim3", "--json", json,
-                      "--plot", png});
+  const CliRun r =
+      Eval({"ate", "--gt", gt_, "--est", est_, "--align", "sim3", "--json", json, "--plot", png});
   ASSERT_EQ(r.code, kExitOk) << r.err;
   EXPECT_NE(r.out.find("ATE RMSE: 0.000000 m"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("scale 2.000000"), std::string::npos) << r.out;
@@ -64,8 +63,8 @@ TEST_F(EvalCli, AteSim3PrintsTheFiguresAndWritesJsonAndPlot) {
 }
 
 TEST_F(EvalCli, RpePrintsPercentAndDegPerMetre) {
-  const CliRun r = Eval({"rpe", "--gt", gt_, "--est", est_, "--delta", "1", "--delta-unit", "m",
-                      "--align", "sim3"});
+  const CliRun r = Eval(
+      {"rpe", "--gt", gt_, "--est", est_, "--delta", "1", "--delta-unit", "m", "--align", "sim3"});
   ASSERT_EQ(r.code, kExitOk) << r.err;
   EXPECT_NE(r.out.find("RPE translation: 0.0000 %"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("RPE rotation: 0.000000 deg/m"), std::string::npos) << r.out;
@@ -116,7 +115,9 @@ TEST_F(EvalCli, TheProgramReturnsTheExitCodes) {
   const std::string exe = std::string(bin) + "/evp-eval";
   if (!std::filesystem::exists(exe)) GTEST_SKIP() << "no " << exe;
   const std::string quiet = " > /dev/null 2>&1";
-  EXPECT_EQ(std::system((exe + " ate --gt " + gt_ + " --est " + est_ + " --align sim3" + quiet).c_str()), 0);
+  EXPECT_EQ(
+      std::system((exe + " ate --gt " + gt_ + " --est " + est_ + " --align sim3" + quiet).c_str()),
+      0);
   const int bad = std::system((exe + " ate --gt " + gt_ + " --est /nonexistent" + quiet).c_str());
   EXPECT_TRUE(WIFEXITED(bad) && WEXITSTATUS(bad) == 1);
   const int usage = std::system((exe + " ate --gt " + gt_ + quiet).c_str());

@@ -2,7 +2,6 @@
 // Trajectory builders for the evaluation tests.
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <random>
 
@@ -20,10 +19,9 @@ inline Trajectory Helix(int n, double rate_hz, double t0 = 100.0) {
     p.t_s = t0 + s;
     p.world_from_camera.translation() =
         Eigen::Vector3d(3.0 * std::cos(0.4 * s), 2.0 * std::sin(0.4 * s), 1.0 + 0.1 * s);
-    p.world_from_camera.linear() =
-        (Eigen::AngleAxisd(0.4 * s, Eigen::Vector3d::UnitZ()) *
-         Eigen::AngleAxisd(0.1 * std::sin(s), Eigen::Vector3d::UnitX()))
-            .toRotationMatrix();
+    p.world_from_camera.linear() = (Eigen::AngleAxisd(0.4 * s, Eigen::Vector3d::UnitZ()) *
+                                    Eigen::AngleAxisd(0.1 * std::sin(s), Eigen::Vector3d::UnitX()))
+                                       .toRotationMatrix();
     t.poses.push_back(p);
   }
   return t;

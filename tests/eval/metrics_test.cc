@@ -16,7 +16,8 @@ Trajectory Line(int n, double step_m, double rate_hz, double scale = 1.0, double
     p.t_s = i / rate_hz;
     p.world_from_camera.translation() = Eigen::Vector3d(scale * step_m * i, 0, 0);
     p.world_from_camera.linear() =
-        Eigen::AngleAxisd(yaw_step_deg * i * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        Eigen::AngleAxisd(yaw_step_deg * i * M_PI / 180.0, Eigen::Vector3d::UnitZ())
+            .toRotationMatrix();
     t.poses.push_back(p);
   }
   return t;

@@ -41,14 +41,17 @@ TEST(Tum, MalformedLinesNameTheLine) {
   ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n", "a.txt"); },
                       "a.txt:2: timestamp");
   ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 0\n", "a.txt"); }, "a.txt:1: zero quaternion");
-  ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 2\n", "a.txt"); }, "a.txt:1: quaternion not unit");
-  ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 1.2\n", "a.txt"); }, "a.txt:1: quaternion not unit");
+  ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 2\n", "a.txt"); },
+                      "a.txt:1: quaternion not unit");
+  ExpectErrorContains([] { ParseTum("1 0 0 0 0 0 0 1.2\n", "a.txt"); },
+                      "a.txt:1: quaternion not unit");
   ExpectErrorContains([] { ParseTum("1 nan 0 0 0 0 0 1\n", "a.txt"); }, "a.txt:1: not a number");
   ExpectErrorContains([] { ParseTum("# only a comment\n", "a.txt"); }, "a.txt: no poses");
 }
 
 TEST(Tum, SlightlyNonUnitQuaternionsAreNormalizedAndCounted) {
-  const Trajectory t = ParseTum("1 0 0 0 0 0 0 1.0005\n2 0 0 0 0 0 0 1.05\n3 0 0 0 0 0 0.6 0.8\n", "q");
+  const Trajectory t =
+      ParseTum("1 0 0 0 0 0 0 1.0005\n2 0 0 0 0 0 0 1.05\n3 0 0 0 0 0 0.6 0.8\n", "q");
   EXPECT_EQ(t.renormalized, 1u);
   EXPECT_NEAR(t.worst_norm_error, 0.05, 1e-12);
   EXPECT_NEAR(Eigen::Quaterniond(t.poses[1].world_from_camera.linear()).norm(), 1.0, 1e-12);
@@ -66,10 +69,8 @@ TEST(Kitti, ParsesRowsWithTimes) {
   EXPECT_NEAR(t.poses[1].world_from_camera.linear()(0, 1), -1.0, 1e-12);
   EXPECT_NEAR(t.poses[1].world_from_camera.linear()(1, 0), 1.0, 1e-12);
   // Without times: the line index.
-  EXPECT_DOUBLE_EQ(ParseKitti("1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 1 0 1 0 0 0 0 1 0\n", "", "p")
-                       .poses[1]
-                       .t_s,
-                   1.0);
+  EXPECT_DOUBLE_EQ(
+      ParseKitti("1 0 0 0 0 1 0 0 0 0 1 0\n1 0 0 1 0 1 0 0 0 0 1 0\n", "", "p").poses[1].t_s, 1.0);
 }
 
 TEST(Kitti, BadInputIsAnError) {
@@ -116,7 +117,8 @@ TEST(Euroc, ParsesNanosecondsAndWxyz) {
                              0.082152 * 0.082152);
   EXPECT_NEAR(std::abs(q.w()), 0.534108 / n, 1e-9);
   EXPECT_NEAR(q.x() * (q.w() > 0 ? 1 : -1), -0.153029 / n, 1e-9);
-  EXPECT_EQ(t.poses[0].world_from_camera.translation(), Eigen::Vector3d(4.688319, -1.786938, 0.783338));
+  EXPECT_EQ(t.poses[0].world_from_camera.translation(),
+            Eigen::Vector3d(4.688319, -1.786938, 0.783338));
   ExpectErrorContains([] { ParseEuroc("#h\n1,2,3\n", "d.csv"); }, "d.csv:2: expected at least 8");
 }
 

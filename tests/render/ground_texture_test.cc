@@ -74,8 +74,8 @@ TEST(GroundTexture, BadOptionsAreConfigErrors) {
 
 TEST(GroundTexture, LoadsSharedImageryIgnoringExifOrientation) {
   const char* shared = std::getenv("EVP_SHARED_DATA");
-  const std::string path = std::string(shared ? shared : "") +
-                           "/textures/football_pitch_grass_boruszyn_img_4955.jpg";
+  const std::string path =
+      std::string(shared ? shared : "") + "/textures/football_pitch_grass_boruszyn_img_4955.jpg";
   if (!shared || !std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
   GroundOptions g;
   g.image_path = path;

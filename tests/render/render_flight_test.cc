@@ -2,11 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
 #include "evp/common/options.h"
@@ -16,7 +15,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::vector<double>> ReadRows(const fs::path& p, std::vector<std::string>* names = nullptr) {
+std::vector<std::vector<double>> ReadRows(const fs::path& p,
+                                          std::vector<std::string>* names = nullptr) {
   std::ifstream in(p);
   std::string line;
   std::vector<std::vector<double>> rows;
@@ -82,7 +82,8 @@ TEST(RenderFlight, WritesAConsistentDataset) {
   // Telemetry attitude (world_from_body) = ground-truth camera rotation * camera_from_body.
   const Eigen::Quaterniond q_cam(gt[0][7], gt[0][4], gt[0][5], gt[0][6]);
   const Eigen::Quaterniond q_body(tel[0][3], tel[0][4], tel[0][5], tel[0][6]);
-  const Eigen::Matrix3d expect = q_cam.toRotationMatrix() * DownwardBodyFromCamera().linear().transpose();
+  const Eigen::Matrix3d expect =
+      q_cam.toRotationMatrix() * DownwardBodyFromCamera().linear().transpose();
   EXPECT_LT(Eigen::AngleAxisd(expect.transpose() * q_body.toRotationMatrix()).angle(),
             6 * s.telemetry.attitude_noise_deg * M_PI / 180.0);
   // The stored image is what the renderer makes at the ground-truth pose (field frame).
@@ -98,7 +99,8 @@ TEST(RenderFlight, WritesAConsistentDataset) {
   ASSERT_FALSE(stored.empty());
   EXPECT_LE(cv::norm(expected, stored, cv::NORM_INF), 2.0);
   // camera.yaml reads back as the intrinsics.
-  const CameraIntrinsics cam = LoadOptionsFile<CameraIntrinsics>((fs::path(dir) / "camera.yaml").string());
+  const CameraIntrinsics cam =
+      LoadOptionsFile<CameraIntrinsics>((fs::path(dir) / "camera.yaml").string());
   EXPECT_EQ(cam.fx, s.render.camera.fx);
   EXPECT_EQ(cam.width, 640);
 }

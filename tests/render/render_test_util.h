@@ -2,10 +2,9 @@
 // Helpers for the renderer tests: camera poses with EVP's downward mounting, dotted textures.
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
-
-#include <cmath>
 #include <vector>
 
 namespace evp::render::testing {

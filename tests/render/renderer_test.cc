@@ -34,8 +34,8 @@ DotScene MakeDots(int step, double sigma, double metres_per_px) {
 
 // Projects every dot with the camera and checks that the rendered blob sits at that pixel.
 void ExpectDotsWhereProjected(Renderer& renderer, const DotScene& scene,
-                              const Eigen::Isometry3d& world_from_camera, int window,
-                              double tol_px, int min_dots) {
+                              const Eigen::Isometry3d& world_from_camera, int window, double tol_px,
+                              int min_dots) {
   const cv::Mat img = renderer.RenderGeometry(world_from_camera);
   int checked = 0;
   double worst = 0.0;
@@ -55,8 +55,8 @@ TEST(Renderer, GroundPointsAppearWhereTheCameraProjectsThem) {
   const DotScene scene = MakeDots(80, 3.0, 0.01);
   RenderOptions o;
   Renderer renderer(scene.ground, o);
-  ExpectDotsWhereProjected(renderer, scene, DownCamera({1.2, -1.7, 3.0}, 30.0, -4.0, 5.0), 8,
-                           0.25, 15);
+  ExpectDotsWhereProjected(renderer, scene, DownCamera({1.2, -1.7, 3.0}, 30.0, -4.0, 5.0), 8, 0.25,
+                           15);
 }
 
 TEST(Renderer, GroundPointsMatchWithDistortion) {
@@ -67,8 +67,8 @@ TEST(Renderer, GroundPointsMatchWithDistortion) {
   o.camera.p1 = 0.001;
   o.camera.p2 = -0.0005;
   Renderer renderer(scene.ground, o);
-  ExpectDotsWhereProjected(renderer, scene, DownCamera({1.6, -2.2, 2.5}, -50.0, 6.0, -3.0), 8,
-                           0.3, 15);
+  ExpectDotsWhereProjected(renderer, scene, DownCamera({1.6, -2.2, 2.5}, -50.0, 6.0, -3.0), 8, 0.3,
+                           15);
 }
 
 TEST(Renderer, GroundPointsMatchWhenMinifiedThroughThePyramid) {

@@ -41,10 +41,10 @@ struct Args {
   }
 };
 
-const std::set<std::string> kCommon = {"gt",          "est",         "gt-format",  "est-format",
-                                       "gt-times",    "est-times",   "gt-channel", "est-channel",
-                                       "align",       "max-dt",      "offset",     "plot",
-                                       "json",        "title",       "plot-plane"};
+const std::set<std::string> kCommon = {"gt",       "est",       "gt-format",  "est-format",
+                                       "gt-times", "est-times", "gt-channel", "est-channel",
+                                       "align",    "max-dt",    "offset",     "plot",
+                                       "json",     "title",     "plot-plane"};
 const std::set<std::string> kRpeOnly = {"delta", "delta-unit", "step"};
 
 Args Parse(const std::vector<std::string>& args) {
@@ -202,8 +202,8 @@ int RunRpe(const Args& a, const ReaderRegistry& readers, std::ostream& out, std:
   out << "RPE translation: " << Fmt("%.4f", r.trans_percent) << " %\n";
   out << "RPE rotation: " << Fmt("%.6f", r.rot_deg_per_m) << " deg/m\n";
   out << "translation error: RMSE " << Fmt("%.6f", r.trans_m.rmse) << " m, mean "
-      << Fmt("%.6f", r.trans_m.mean) << " m, median " << Fmt("%.6f", r.trans_m.median)
-      << " m, max " << Fmt("%.6f", r.trans_m.max) << " m\n";
+      << Fmt("%.6f", r.trans_m.mean) << " m, median " << Fmt("%.6f", r.trans_m.median) << " m, max "
+      << Fmt("%.6f", r.trans_m.max) << " m\n";
   out << "rotation error: RMSE " << Fmt("%.6f", r.rot_deg.rmse) << " deg, mean "
       << Fmt("%.6f", r.rot_deg.mean) << " deg, median " << Fmt("%.6f", r.rot_deg.median)
       << " deg, max " << Fmt("%.6f", r.rot_deg.max) << " deg\n";
@@ -220,8 +220,8 @@ int RunRpe(const Args& a, const ReaderRegistry& readers, std::ostream& out, std:
     WriteText(a.Get("json"), j.Str());
   }
   if (a.Has("plot")) {
-    WritePng(a.Get("plot"), RenderRpeFigure(r, a.Get("title", "RPE: " + a.Get("est") + " vs " +
-                                                                   a.Get("gt"))));
+    WritePng(a.Get("plot"),
+             RenderRpeFigure(r, a.Get("title", "RPE: " + a.Get("est") + " vs " + a.Get("gt"))));
   }
   return kExitOk;
 }

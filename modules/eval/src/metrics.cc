@@ -18,9 +18,12 @@ Alignment ParseAlignment(const std::string& name) {
 
 std::string AlignmentName(Alignment a) {
   switch (a) {
-    case Alignment::kNone: return "none";
-    case Alignment::kSe3: return "se3";
-    case Alignment::kSim3: return "sim3";
+    case Alignment::kNone:
+      return "none";
+    case Alignment::kSe3:
+      return "se3";
+    case Alignment::kSim3:
+      return "sim3";
   }
   return "?";
 }
@@ -34,9 +37,12 @@ DeltaUnit ParseDeltaUnit(const std::string& name) {
 
 std::string DeltaUnitName(DeltaUnit u) {
   switch (u) {
-    case DeltaUnit::kMetres: return "m";
-    case DeltaUnit::kSeconds: return "s";
-    case DeltaUnit::kFrames: return "frames";
+    case DeltaUnit::kMetres:
+      return "m";
+    case DeltaUnit::kSeconds:
+      return "s";
+    case DeltaUnit::kFrames:
+      return "frames";
   }
   return "?";
 }

@@ -55,8 +55,8 @@ class TextPainter {
       return cv::Size(sz.width, int(height * 0.75));  // cap height, for alignment
     }
 #endif
-    const cv::Size sz = cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, height / 22.0, bold ? 2 : 1,
-                                        &baseline);
+    const cv::Size sz =
+        cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, height / 22.0, bold ? 2 : 1, &baseline);
     return sz;
   }
 
@@ -166,7 +166,8 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel) {
   // Grid and tick labels.
   const std::vector<double> xt = NiceTicks(xr.lo, xr.hi, std::max(3, plot.width / 110));
   const std::vector<double> yt = NiceTicks(yr.lo, yr.hi, std::max(3, plot.height / 45));
-  const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0, ystep = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
+  const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1.0,
+               ystep = yt.size() > 1 ? yt[1] - yt[0] : 1.0;
   for (double t : xt) {
     const int x = plot.x + int(std::lround(px(t, 0).x));
     cv::line(img, {x, plot.y}, {x, plot.y + plot.height}, kGrid, 1);
@@ -187,7 +188,8 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel) {
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
       const cv::Point2d p = px(s.x[i], s.y[i]);
-      pts.emplace_back(int(std::lround(p.x * (1 << kShift))), int(std::lround(p.y * (1 << kShift))));
+      pts.emplace_back(int(std::lround(p.x * (1 << kShift))),
+                       int(std::lround(p.y * (1 << kShift))));
     }
     if (pts.size() >= 2) {
       cv::polylines(roi, pts, false, s.color, s.thickness, cv::LINE_AA, kShift);
@@ -199,7 +201,8 @@ void DrawPanel(cv::Mat* canvas, const cv::Rect& area, const PlotPanel& panel) {
   cv::rectangle(img, plot, kFrame, 1);
   // Title and axis labels.
   tp.Draw(img, panel.title, {plot.x + plot.width / 2, area.y + 8}, title_font, kInk, 0, -1, true);
-  tp.Draw(img, panel.x_label, {plot.x + plot.width / 2, plot.y + plot.height + 32}, font, kInk, 0, -1);
+  tp.Draw(img, panel.x_label, {plot.x + plot.width / 2, plot.y + plot.height + 32}, font, kInk, 0,
+          -1);
   VerticalText(img, panel.y_label, {area.x + 14, plot.y + plot.height / 2}, font, kInk);
   // Legend inside the plot, in the corner that hides the fewest data points.
   int entries = 0, width = 0;
@@ -296,8 +299,9 @@ cv::Mat RenderAteFigure(const AteResult& r, const std::string& title, const std:
     ey.push_back(r.est_aligned_m[i].y());
     ez.push_back(r.est_aligned_m[i].z());
   }
-  const std::string est_label =
-      r.align == Alignment::kNone ? "estimate" : "estimate (" + AlignmentName(r.align) + " aligned)";
+  const std::string est_label = r.align == Alignment::kNone
+                                    ? "estimate"
+                                    : "estimate (" + AlignmentName(r.align) + " aligned)";
   PlotPanel xy;
   const std::vector<double>* gp[3] = {&gx, &gy, &gz};
   const std::vector<double>* ep[3] = {&ex, &ey, &ez};
@@ -329,8 +333,8 @@ cv::Mat RenderAteFigure(const AteResult& r, const std::string& title, const std:
   e.y_from_zero = true;
   e.series.push_back(Series(t, r.errors_m, kErrColor, "|ground truth - estimate|", 2));
   e.series.push_back(Series({t.empty() ? 0.0 : t.front(), t.empty() ? 1.0 : t.back()},
-                            {r.error_m.rmse, r.error_m.rmse}, cv::Scalar(150, 150, 150),
-                            "RMSE", 1));
+                            {r.error_m.rmse, r.error_m.rmse}, cv::Scalar(150, 150, 150), "RMSE",
+                            1));
   DrawPanel(&img, cv::Rect(10, 800, 1680, 290), e);
   return img;
 }

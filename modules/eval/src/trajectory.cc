@@ -109,16 +109,14 @@ class TumReader : public TrajectoryReader {
   Trajectory Read(const TrajectoryInput& in) const override {
     return ParseTum(ReadTextFile(in.path), in.path);
   }
-  std::string Describe() const override {
-    return "tum: lines 'timestamp_s tx ty tz qx qy qz qw'";
-  }
+  std::string Describe() const override { return "tum: lines 'timestamp_s tx ty tz qx qy qz qw'"; }
 };
 
 class KittiReader : public TrajectoryReader {
  public:
   Trajectory Read(const TrajectoryInput& in) const override {
-    return ParseKitti(ReadTextFile(in.path), in.times_path.empty() ? "" : ReadTextFile(in.times_path),
-                      in.path);
+    return ParseKitti(ReadTextFile(in.path),
+                      in.times_path.empty() ? "" : ReadTextFile(in.times_path), in.path);
   }
   std::string Describe() const override {
     return "kitti: lines of a row-major 3x4 [R|t]; times from --gt-times/--est-times (else the "
@@ -164,8 +162,8 @@ Trajectory ParseTum(const std::string& text, const std::string& origin) {
   t.name = origin;
   ForEachDataLine(text, origin, false, [&](int line, const std::vector<double>& v) {
     if (v.size() != 8) {
-      Fail(origin, line, "expected 8 numbers 'timestamp tx ty tz qx qy qz qw', got " +
-                             std::to_string(v.size()));
+      Fail(origin, line,
+           "expected 8 numbers 'timestamp tx ty tz qx qy qz qw', got " + std::to_string(v.size()));
     }
     StampedPose p;
     p.t_s = v[0];
@@ -193,8 +191,8 @@ Trajectory ParseKitti(const std::string& poses, const std::string& times,
   std::size_t index = 0;
   ForEachDataLine(poses, origin, false, [&](int line, const std::vector<double>& v) {
     if (v.size() != 12) {
-      Fail(origin, line, "expected 12 numbers (3x4 [R|t] row-major), got " +
-                             std::to_string(v.size()));
+      Fail(origin, line,
+           "expected 12 numbers (3x4 [R|t] row-major), got " + std::to_string(v.size()));
     }
     if (have_times && index >= stamps.size()) {
       Fail(origin, line, "more poses than timestamps (" + std::to_string(stamps.size()) + ")");
@@ -226,8 +224,9 @@ Trajectory ParseEuroc(const std::string& text, const std::string& origin) {
   t.name = origin;
   ForEachDataLine(text, origin, true, [&](int line, const std::vector<double>& v) {
     if (v.size() < 8) {
-      Fail(origin, line, "expected at least 8 values 'timestamp_ns, px, py, pz, qw, qx, qy, qz', got " +
-                             std::to_string(v.size()));
+      Fail(origin, line,
+           "expected at least 8 values 'timestamp_ns, px, py, pz, qw, qx, qy, qz', got " +
+               std::to_string(v.size()));
     }
     StampedPose p;
     p.t_s = v[0] * 1e-9;

@@ -8,12 +8,13 @@ namespace evp::render {
 
 void CameraIntrinsics::Check() const {
   EVP_CONFIG_CHECK(width > 0 && height > 0, "camera width and height must be > 0 px");
-  EVP_CONFIG_CHECK(width <= 16384 && height <= 16384, "camera width and height must be <= 16384 px");
+  EVP_CONFIG_CHECK(width <= 16384 && height <= 16384,
+                   "camera width and height must be <= 16384 px");
   EVP_CONFIG_CHECK(std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0,
                    "camera fx and fy must be finite and > 0 px");
-  EVP_CONFIG_CHECK(std::isfinite(cx) && std::isfinite(cy) && cx >= 0 && cy >= 0 && cx < width &&
-                       cy < height,
-                   "camera principal point (cx, cy) must lie inside the image");
+  EVP_CONFIG_CHECK(
+      std::isfinite(cx) && std::isfinite(cy) && cx >= 0 && cy >= 0 && cx < width && cy < height,
+      "camera principal point (cx, cy) must lie inside the image");
   EVP_CONFIG_CHECK(std::isfinite(k1) && std::isfinite(k2) && std::isfinite(p1) &&
                        std::isfinite(p2) && std::isfinite(k3),
                    "camera distortion coefficients must be finite");

@@ -10,8 +10,8 @@ namespace evp::render {
 
 namespace {
 
-constexpr double kGravity = 9.81;      // m/s^2
-constexpr double kPathStepM = 0.01;    // spacing of the planned path polyline, m
+constexpr double kGravity = 9.81;    // m/s^2
+constexpr double kPathStepM = 0.01;  // spacing of the planned path polyline, m
 
 double Rad(double deg) { return deg * M_PI / 180.0; }
 
@@ -27,7 +27,8 @@ std::vector<Eigen::Vector2d> PlanPath(const FlightPathOptions& o) {
     const int n = std::max(8, int(std::ceil(total * c.radius_m / kPathStepM)));
     for (int i = 0; i <= n; ++i) {
       const double a = Rad(c.start_deg) + total * i / n;
-      p.emplace_back(c.centre_x_m + c.radius_m * std::cos(a), c.centre_y_m + c.radius_m * std::sin(a));
+      p.emplace_back(c.centre_x_m + c.radius_m * std::cos(a),
+                     c.centre_y_m + c.radius_m * std::sin(a));
     }
     return p;
   }
@@ -87,7 +88,8 @@ std::vector<double> Smooth(const std::vector<double>& x, double sigma_samples) {
   const int r = int(std::ceil(3.0 * sigma_samples));
   std::vector<double> w(2 * r + 1);
   double sum = 0.0;
-  for (int k = -r; k <= r; ++k) sum += w[k + r] = std::exp(-0.5 * k * k / (sigma_samples * sigma_samples));
+  for (int k = -r; k <= r; ++k)
+    sum += w[k + r] = std::exp(-0.5 * k * k / (sigma_samples * sigma_samples));
   const int n = int(x.size());
   std::vector<double> out(x.size());
   for (int i = 0; i < n; ++i) {
@@ -130,9 +132,11 @@ Eigen::Isometry3d DownwardBodyFromCamera() {
 void FlightPathOptions::Check() const {
   EVP_CONFIG_CHECK(type == "circle" || type == "line" || type == "lawnmower",
                    "trajectory.type must be circle, line or lawnmower, not '" + type + "'");
-  EVP_CONFIG_CHECK(altitude_m > 0.1 && altitude_m < 1000.0, "trajectory.altitude_m must be in (0.1, 1000)");
+  EVP_CONFIG_CHECK(altitude_m > 0.1 && altitude_m < 1000.0,
+                   "trajectory.altitude_m must be in (0.1, 1000)");
   EVP_CONFIG_CHECK(speed_m_s > 0.0 && speed_m_s < 50.0, "trajectory.speed_m_s must be in (0, 50)");
-  EVP_CONFIG_CHECK(accel_m_s2 > 0.0 && accel_m_s2 < 20.0, "trajectory.accel_m_s2 must be in (0, 20)");
+  EVP_CONFIG_CHECK(accel_m_s2 > 0.0 && accel_m_s2 < 20.0,
+                   "trajectory.accel_m_s2 must be in (0, 20)");
   EVP_CONFIG_CHECK(hover_s >= 0.0 && hover_s < 600.0, "trajectory.hover_s must be in [0, 600)");
   EVP_CONFIG_CHECK(yaw_mode == "tangent" || yaw_mode == "fixed",
                    "trajectory.yaw_mode must be tangent or fixed");
@@ -146,9 +150,9 @@ void FlightPathOptions::Check() const {
   EVP_CONFIG_CHECK(lawnmower.rows >= 1 && lawnmower.rows <= 1000 && lawnmower.spacing_m > 0.0,
                    "trajectory.lawnmower: rows must be >= 1 and spacing_m > 0");
   EVP_CONFIG_CHECK(wobble.roll_pitch_deg >= 0.0 && wobble.roll_pitch_deg < 30.0 &&
-                       wobble.yaw_deg >= 0.0 && wobble.yaw_deg < 30.0 &&
-                       wobble.altitude_m >= 0.0 && wobble.altitude_m < 0.5 * altitude_m &&
-                       wobble.frequency_hz > 0.0 && wobble.frequency_hz < 20.0,
+                       wobble.yaw_deg >= 0.0 && wobble.yaw_deg < 30.0 && wobble.altitude_m >= 0.0 &&
+                       wobble.altitude_m < 0.5 * altitude_m && wobble.frequency_hz > 0.0 &&
+                       wobble.frequency_hz < 20.0,
                    "trajectory.wobble out of range (angles < 30 deg, altitude < half the "
                    "altitude, 0 < frequency < 20 Hz)");
 }
@@ -157,7 +161,8 @@ FlightPath::FlightPath(const FlightPathOptions& o) {
   o.Check();
   const std::vector<Eigen::Vector2d> path = PlanPath(o);
   std::vector<double> along(path.size(), 0.0);
-  for (std::size_t i = 1; i < path.size(); ++i) along[i] = along[i - 1] + (path[i] - path[i - 1]).norm();
+  for (std::size_t i = 1; i < path.size(); ++i)
+    along[i] = along[i - 1] + (path[i] - path[i - 1]).norm();
   length_m_ = along.back();
   const double t_motion = MotionTime(length_m_, o.speed_m_s, o.accel_m_s2);
   duration_s_ = t_motion + 2.0 * o.hover_s;
@@ -169,7 +174,8 @@ FlightPath::FlightPath(const FlightPathOptions& o) {
   for (int i = 0; i < n; ++i) {
     const double s = DistanceAt(i * dt_s_ - o.hover_s, length_m_, o.speed_m_s, o.accel_m_s2);
     while (seg + 2 < along.size() && along[seg + 1] < s) ++seg;
-    const double f = std::clamp((s - along[seg]) / std::max(1e-12, along[seg + 1] - along[seg]), 0.0, 1.0);
+    const double f =
+        std::clamp((s - along[seg]) / std::max(1e-12, along[seg + 1] - along[seg]), 0.0, 1.0);
     const Eigen::Vector2d p = path[seg] + f * (path[seg + 1] - path[seg]);
     const Eigen::Vector2d tangent = path[seg + 1] - path[seg];
     x[i] = p.x();
@@ -191,7 +197,8 @@ FlightPath::FlightPath(const FlightPathOptions& o) {
   position_.resize(n);
   velocity_.resize(n);
   rpy_.resize(n);
-  for (int i = 0; i < n; ++i) position_[i] = Eigen::Vector3d(x[i], y[i], o.altitude_m + alt_w(i * dt_s_));
+  for (int i = 0; i < n; ++i)
+    position_[i] = Eigen::Vector3d(x[i], y[i], o.altitude_m + alt_w(i * dt_s_));
   for (int i = 0; i < n; ++i) {
     const int a = std::max(0, i - 1), b = std::min(n - 1, i + 1);
     velocity_[i] = (position_[b] - position_[a]) / ((b - a) * dt_s_);

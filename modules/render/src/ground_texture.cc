@@ -1,11 +1,10 @@
 #include "evp/render/ground_texture.h"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "evp/common/log.h"
 #include "evp/common/options.h"
@@ -30,9 +29,9 @@ void GroundOptions::Check() const {
 std::shared_ptr<const GroundTexture> GroundTexture::Load(const GroundOptions& options) {
   options.Check();
   if (!options.image_path.empty()) {
-    cv::Mat image = cv::imread(options.image_path, (options.color ? cv::IMREAD_COLOR
-                                                                  : cv::IMREAD_GRAYSCALE) |
-                                                       cv::IMREAD_IGNORE_ORIENTATION);
+    cv::Mat image =
+        cv::imread(options.image_path, (options.color ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE) |
+                                           cv::IMREAD_IGNORE_ORIENTATION);
     if (!image.empty()) return Build(image, options, false, options.image_path);
     if (!options.fallback_to_procedural) {
       throw ConfigError("ground.image_path: cannot read '" + options.image_path + "'");
@@ -47,9 +46,9 @@ std::shared_ptr<const GroundTexture> GroundTexture::Load(const GroundOptions& op
 std::shared_ptr<const GroundTexture> GroundTexture::FromImage(const cv::Mat& image,
                                                               const GroundOptions& options) {
   options.Check();
-  EVP_CONFIG_CHECK(!image.empty() && image.depth() == CV_8U &&
-                       (image.channels() == 1 || image.channels() == 3),
-                   "ground image must be a non-empty 8-bit 1- or 3-channel image");
+  EVP_CONFIG_CHECK(
+      !image.empty() && image.depth() == CV_8U && (image.channels() == 1 || image.channels() == 3),
+      "ground image must be a non-empty 8-bit 1- or 3-channel image");
   cv::Mat converted;
   if (options.color && image.channels() == 1) {
     cv::cvtColor(image, converted, cv::COLOR_GRAY2BGR);
@@ -67,8 +66,7 @@ std::shared_ptr<const GroundTexture> GroundTexture::Build(cv::Mat image,
                                                           const std::string& name) {
   std::shared_ptr<GroundTexture> t(new GroundTexture());
   t->procedural_ = procedural;
-  t->metres_per_px_ =
-      options.width_m > 0.0 ? options.width_m / image.cols : options.metres_per_px;
+  t->metres_per_px_ = options.width_m > 0.0 ? options.width_m / image.cols : options.metres_per_px;
   t->border_mode_ = options.border == "wrap"      ? cv::BORDER_WRAP
                     : options.border == "reflect" ? cv::BORDER_REFLECT
                                                   : cv::BORDER_CONSTANT;

@@ -1,8 +1,7 @@
 #include "evp/render/procedural_texture.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "evp/common/options.h"
 

@@ -1,10 +1,9 @@
 #include "evp/render/renderer.h"
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "evp/common/options.h"
@@ -56,7 +55,8 @@ Eigen::Matrix3d LevelFromBase(int level) {
 
 void RenderOptions::Check() const {
   camera.Check();
-  EVP_CONFIG_CHECK(std::isfinite(gain) && gain > 0.0 && gain <= 100.0, "render.gain must be in (0, 100]");
+  EVP_CONFIG_CHECK(std::isfinite(gain) && gain > 0.0 && gain <= 100.0,
+                   "render.gain must be in (0, 100]");
   EVP_CONFIG_CHECK(std::isfinite(offset) && std::abs(offset) <= 255.0,
                    "render.offset must be in [-255, 255] DN");
   EVP_CONFIG_CHECK(std::isfinite(noise_sigma) && noise_sigma >= 0.0 && noise_sigma <= 128.0,
@@ -90,8 +90,9 @@ Renderer::Renderer(std::shared_ptr<const GroundTexture> ground, const RenderOpti
   if (c.HasDistortion()) {
     const cv::Matx33d kcv(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
     const cv::Vec<double, 5> dist(c.k1, c.k2, c.p1, c.p2, c.k3);
-    cv::undistortPoints(pixels, rays, kcv, dist, cv::noArray(), cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-10));
+    cv::undistortPoints(
+        pixels, rays, kcv, dist, cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-10));
   } else {
     rays.reserve(pixels.size());
     for (const auto& p : pixels)
@@ -125,7 +126,8 @@ bool Renderer::Project(const Eigen::Isometry3d& world_from_camera,
 }
 
 double Renderer::Minification(const Eigen::Isometry3d& world_from_camera) const {
-  const Eigen::Matrix3d h = ground_->texture_from_ground() * GroundFromRay(world_from_camera) * k_inv_;
+  const Eigen::Matrix3d h =
+      ground_->texture_from_ground() * GroundFromRay(world_from_camera) * k_inv_;
   const Eigen::Vector3d p(options_.camera.cx, options_.camera.cy, 1.0);
   const Eigen::Vector3d q = h * p;
   if (!((GroundFromRay(world_from_camera) * k_inv_ * p)(2) > kMinW)) return 0.0;
@@ -263,7 +265,9 @@ void Renderer::WarpLevel(const Eigen::Matrix3d& texture_from_ray, int level, boo
         u = mode == cv::BORDER_WRAP ? Wrap(u, w) : mode == cv::BORDER_REFLECT ? Reflect(u, w) : u;
       }
       if (v < lo_v || v > hi_v) {
-        v = mode == cv::BORDER_WRAP ? Wrap(v, hgt) : mode == cv::BORDER_REFLECT ? Reflect(v, hgt) : v;
+        v = mode == cv::BORDER_WRAP      ? Wrap(v, hgt)
+            : mode == cv::BORDER_REFLECT ? Reflect(v, hgt)
+                                         : v;
       }
       mx[x] = float(u + margin);
       my[x] = float(v + margin);
@@ -321,8 +325,8 @@ cv::Mat Renderer::Render(const RenderRequest& request) {
   }
   cv::Mat image;
   const double gain = options_.gain * request.gain;
-  const bool effects = gain != 1.0 || options_.offset != 0.0 || options_.noise_sigma > 0.0 ||
-                       !vignette_.empty();
+  const bool effects =
+      gain != 1.0 || options_.offset != 0.0 || options_.noise_sigma > 0.0 || !vignette_.empty();
   if (samples == 1) {
     Warp(request.world_from_camera, &image);
     if (!effects) return image;

@@ -1,10 +1,11 @@
 // evp-render-flight: renders an offline dataset (docs/datasets.md) from a scenario file.
 //   evp-render-flight --scenario FILE --out DIR [--max-frames N] [--quiet]
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <string>
-#include <unistd.h>
 
 #include "evp/common/log.h"
 #include "evp/common/options.h"
@@ -58,8 +59,8 @@ int main(int argc, char** argv) {
     const evp::render::Scenario scenario = evp::render::LoadScenario(scenario_path);
     if (!quiet) std::cout << "# effective scenario\n" << evp::OptionsToYaml(scenario) << "\n";
     const bool tty = isatty(STDERR_FILENO) && !quiet;
-    const auto stats = evp::render::RenderFlightDataset(
-        scenario, out_dir, max_frames, [&](int done, int total) {
+    const auto stats =
+        evp::render::RenderFlightDataset(scenario, out_dir, max_frames, [&](int done, int total) {
           if (tty && (done % 10 == 0 || done == total)) {
             std::fprintf(stderr, "\rrendering %d/%d", done, total);
             if (done == total) std::fprintf(stderr, "\n");

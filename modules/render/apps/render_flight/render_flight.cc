@@ -1,7 +1,5 @@
 #include "render_flight.h"
 
-#include <opencv2/imgcodecs.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 
 #include "evp/common/options.h"
@@ -102,8 +101,8 @@ RenderFlightStats RenderFlightDataset(const Scenario& sc, const std::string& out
   Renderer renderer(ground, sc.render);
   const Eigen::Isometry3d body_from_camera = DownwardBodyFromCamera();
   const CaptureOptions& cap = sc.capture;
-  const double duration = cap.duration_s > 0.0 ? std::min(cap.duration_s, flight.duration_s())
-                                               : flight.duration_s();
+  const double duration =
+      cap.duration_s > 0.0 ? std::min(cap.duration_s, flight.duration_s()) : flight.duration_s();
   int frames = int(std::floor(duration * cap.fps + 1e-9)) + 1;
   if (max_frames >= 0) frames = std::min(frames, max_frames);
 
@@ -142,8 +141,10 @@ RenderFlightStats RenderFlightDataset(const Scenario& sc, const std::string& out
     req.world_from_camera = flight.At(t).world_from_body * body_from_camera;
     if (cap.exposure_s > 0.0) {
       req.has_exposure = true;
-      req.world_from_camera_open = flight.At(t - 0.5 * cap.exposure_s).world_from_body * body_from_camera;
-      req.world_from_camera_close = flight.At(t + 0.5 * cap.exposure_s).world_from_body * body_from_camera;
+      req.world_from_camera_open =
+          flight.At(t - 0.5 * cap.exposure_s).world_from_body * body_from_camera;
+      req.world_from_camera_close =
+          flight.At(t + 0.5 * cap.exposure_s).world_from_body * body_from_camera;
     }
     req.gain = 1.0 + cap.gain_variation * std::sin(2.0 * M_PI * t / cap.gain_period_s);
     req.frame_index = uint64_t(i);
@@ -154,10 +155,12 @@ RenderFlightStats RenderFlightDataset(const Scenario& sc, const std::string& out
 
     std::snprintf(line, sizeof(line), "rgb/%06d.%s", i, cap.image_format.c_str());
     const std::string name = line;
-    if (!cv::imwrite((dir / name).string(), image, cap.image_format == "png" ? png_params : jpg_params)) {
+    if (!cv::imwrite((dir / name).string(), image,
+                     cap.image_format == "png" ? png_params : jpg_params)) {
       throw ConfigError((dir / name).string() + ": cannot write");
     }
-    write_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+    write_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
     const double stamp = cap.start_time_s + t;
     std::snprintf(line, sizeof(line), "%.6f %s\n", stamp, name.c_str());
     rgb << line;
@@ -189,8 +192,8 @@ RenderFlightStats RenderFlightDataset(const Scenario& sc, const std::string& out
     Eigen::Matrix3d r = s.world_from_body.linear();
     if (angle > 0.0) r = r * Eigen::AngleAxisd(angle, noise / angle).toRotationMatrix();
     const Eigen::Quaterniond q = Q(r);
-    std::snprintf(line, sizeof(line), "%.6f %.4f %.4f %.9f %.9f %.9f %.9f\n",
-                  cap.start_time_s + t, range, baro, q.w(), q.x(), q.y(), q.z());
+    std::snprintf(line, sizeof(line), "%.6f %.4f %.4f %.9f %.9f %.9f %.9f\n", cap.start_time_s + t,
+                  range, baro, q.w(), q.x(), q.y(), q.z());
     tel << line;
     ++stats.telemetry_lines;
   }

@@ -14,12 +14,12 @@ namespace evp::render {
 
 /// Noise of the simulated telemetry.txt.
 struct TelemetrySimOptions {
-  double rate_hz = 50.0;              ///< telemetry lines per second
-  double range_noise_m = 0.02;        ///< range sensor noise (1 sigma), m
-  double baro_noise_m = 0.10;         ///< barometer white noise (1 sigma), m
-  double baro_bias_m = 0.0;           ///< barometer bias at the start, m
+  double rate_hz = 50.0;                  ///< telemetry lines per second
+  double range_noise_m = 0.02;            ///< range sensor noise (1 sigma), m
+  double baro_noise_m = 0.10;             ///< barometer white noise (1 sigma), m
+  double baro_bias_m = 0.0;               ///< barometer bias at the start, m
   double baro_drift_m_per_sqrt_s = 0.01;  ///< barometer bias random walk, m/sqrt(s)
-  double attitude_noise_deg = 0.2;    ///< attitude noise per axis (1 sigma), deg
+  double attitude_noise_deg = 0.2;        ///< attitude noise per axis (1 sigma), deg
   uint64_t seed = 7;
   template <class V>
   void Fields(V& v) {
@@ -36,14 +36,14 @@ struct TelemetrySimOptions {
 
 /// How frames are taken and stored.
 struct CaptureOptions {
-  double fps = 30.0;               ///< frame rate, Hz
-  double duration_s = 0.0;         ///< 0 = the whole flight
-  double exposure_s = 0.004;       ///< exposure time (motion blur), s; 0 = none
-  double gain_variation = 0.0;     ///< relative exposure-gain swing (auto-exposure), 0..0.9
-  double gain_period_s = 20.0;     ///< period of that swing, s
-  std::string image_format = "png";  ///< png | jpg
-  int jpeg_quality = 95;           ///< for jpg
-  double start_time_s = 0.0;       ///< timestamp of the first frame, s
+  double fps = 30.0;                     ///< frame rate, Hz
+  double duration_s = 0.0;               ///< 0 = the whole flight
+  double exposure_s = 0.004;             ///< exposure time (motion blur), s; 0 = none
+  double gain_variation = 0.0;           ///< relative exposure-gain swing (auto-exposure), 0..0.9
+  double gain_period_s = 20.0;           ///< period of that swing, s
+  std::string image_format = "png";      ///< png | jpg
+  int jpeg_quality = 95;                 ///< for jpg
+  double start_time_s = 0.0;             ///< timestamp of the first frame, s
   std::string world_origin = "takeoff";  ///< takeoff (origin below the first pose) | field
   template <class V>
   void Fields(V& v) {

@@ -2,7 +2,6 @@
 /// Least-squares similarity alignment of point sets (Umeyama, PAMI 1991).
 
 #include <Eigen/Core>
-
 #include <vector>
 
 namespace evp::eval {

@@ -14,7 +14,9 @@ class JsonObject {
   JsonObject& Add(const std::string& key, std::size_t value) { return Add(key, (long long)value); }
   JsonObject& Add(const std::string& key, int value) { return Add(key, (long long)value); }
   JsonObject& Add(const std::string& key, const std::string& value);
-  JsonObject& Add(const std::string& key, const char* value) { return Add(key, std::string(value)); }
+  JsonObject& Add(const std::string& key, const char* value) {
+    return Add(key, std::string(value));
+  }
   JsonObject& Add(const std::string& key, const std::vector<double>& values);
   JsonObject& AddRaw(const std::string& key, const std::string& json);
   /// The object, pretty-printed with two-space indentation.

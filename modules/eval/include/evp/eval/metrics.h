@@ -3,7 +3,6 @@
 /// distance as KITTI defines it, or over a time / frame delta as TUM defines it).
 
 #include <Eigen/Core>
-
 #include <string>
 #include <vector>
 
@@ -40,16 +39,16 @@ struct AteOptions {
 /// ATE of an estimate against ground truth.
 struct AteResult {
   Alignment align = Alignment::kSe3;
-  Sim3 gt_from_est;               ///< the alignment applied to estimated positions
-  ErrorStats error_m;             ///< position errors after alignment, m
+  Sim3 gt_from_est;    ///< the alignment applied to estimated positions
+  ErrorStats error_m;  ///< position errors after alignment, m
   std::size_t gt_poses = 0, est_poses = 0;
-  double gt_length_m = 0.0;       ///< ground-truth path length over the matched poses, m
-  double duration_s = 0.0;        ///< time span of the matched poses, s
+  double gt_length_m = 0.0;  ///< ground-truth path length over the matched poses, m
+  double duration_s = 0.0;   ///< time span of the matched poses, s
   // Per associated pair, in time order (for plots):
-  std::vector<double> t_s;                   ///< ground-truth timestamps
-  std::vector<Eigen::Vector3d> gt_m;         ///< ground-truth positions
+  std::vector<double> t_s;                     ///< ground-truth timestamps
+  std::vector<Eigen::Vector3d> gt_m;           ///< ground-truth positions
   std::vector<Eigen::Vector3d> est_aligned_m;  ///< aligned estimated positions
-  std::vector<double> errors_m;              ///< |gt - aligned estimate|
+  std::vector<double> errors_m;                ///< |gt - aligned estimate|
 };
 
 /// Associates, aligns (options.align) and measures position errors. Throws EvalError on fewer
@@ -67,7 +66,7 @@ DeltaUnit ParseDeltaUnit(const std::string& name);
 std::string DeltaUnitName(DeltaUnit u);
 
 struct RpeOptions {
-  double delta = 10.0;                 ///< segment size in `unit`
+  double delta = 10.0;  ///< segment size in `unit`
   DeltaUnit unit = DeltaUnit::kMetres;
   int step = 1;                        ///< stride between segment start frames (KITTI uses 10)
   double min_segment_length_m = 0.01;  ///< shorter segments are left out of the per-metre figures
@@ -82,10 +81,10 @@ struct RpeOptions {
 /// error |t(E)|, rotation error the angle of R(E).
 struct RpeResult {
   RpeOptions options;
-  double scale = 1.0;        ///< scale applied to the estimate
-  std::size_t pairs = 0;     ///< associated poses
-  ErrorStats trans_m;        ///< translation errors per segment, m
-  ErrorStats rot_deg;        ///< rotation errors per segment, deg
+  double scale = 1.0;     ///< scale applied to the estimate
+  std::size_t pairs = 0;  ///< associated poses
+  ErrorStats trans_m;     ///< translation errors per segment, m
+  ErrorStats rot_deg;     ///< rotation errors per segment, deg
   /// Mean of (translation error / segment length) in % and of (rotation error / length) in
   /// deg/m: KITTI's figures. The segment length is `delta` for metres, otherwise the ground-truth
   /// path length between the two poses.

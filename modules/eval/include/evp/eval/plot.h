@@ -3,7 +3,6 @@
 /// ATE / RPE figures evp-eval writes as PNG.
 
 #include <opencv2/core.hpp>
-
 #include <string>
 #include <vector>
 

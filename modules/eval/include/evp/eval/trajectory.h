@@ -4,7 +4,6 @@
 /// TELEMETRY) plug in without touching the metrics.
 
 #include <Eigen/Geometry>
-
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -76,7 +75,8 @@ class ReaderRegistry {
 Trajectory ParseTum(const std::string& text, const std::string& origin);
 /// KITTI odometry poses: 12 numbers per line, the row-major 3x4 [R|t]. `times` holds one
 /// timestamp (s) per line; empty = the line index (1 s per frame) is used as the time.
-Trajectory ParseKitti(const std::string& poses, const std::string& times, const std::string& origin);
+Trajectory ParseKitti(const std::string& poses, const std::string& times,
+                      const std::string& origin);
 /// EuRoC state_groundtruth_estimate0/data.csv: `timestamp_ns, px, py, pz, qw, qx, qy, qz, ...`.
 Trajectory ParseEuroc(const std::string& text, const std::string& origin);
 

@@ -10,17 +10,17 @@ namespace evp::render {
 /// OpenCV defines them). Pixel coordinates: origin at the centre of the top-left pixel, x right,
 /// y down. Camera frame: x right, y down, z along the optical axis.
 struct CameraIntrinsics {
-  int width = 640;     ///< image width, px
-  int height = 380;    ///< image height, px
-  double fx = 420.0;   ///< focal length x, px (640 px wide -> about 75 deg horizontal field of view)
-  double fy = 420.0;   ///< focal length y, px
-  double cx = 319.5;   ///< principal point x, px
-  double cy = 189.5;   ///< principal point y, px
-  double k1 = 0.0;     ///< radial distortion r^2
-  double k2 = 0.0;     ///< radial distortion r^4
-  double p1 = 0.0;     ///< tangential distortion
-  double p2 = 0.0;     ///< tangential distortion
-  double k3 = 0.0;     ///< radial distortion r^6
+  int width = 640;    ///< image width, px
+  int height = 380;   ///< image height, px
+  double fx = 420.0;  ///< focal length x, px (640 px wide -> about 75 deg horizontal field of view)
+  double fy = 420.0;  ///< focal length y, px
+  double cx = 319.5;  ///< principal point x, px
+  double cy = 189.5;  ///< principal point y, px
+  double k1 = 0.0;    ///< radial distortion r^2
+  double k2 = 0.0;    ///< radial distortion r^4
+  double p1 = 0.0;    ///< tangential distortion
+  double p2 = 0.0;    ///< tangential distortion
+  double k3 = 0.0;    ///< radial distortion r^6
 
   template <class V>
   void Fields(V& v) {

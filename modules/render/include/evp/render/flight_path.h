@@ -5,7 +5,6 @@
 /// wobble of attitude and altitude. Pure computation.
 
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -80,20 +79,20 @@ struct WobbleOptions {
 /// The flight. Positions are in the field frame (the frame the ground texture is placed in,
 /// ENU, ground at z = 0).
 struct FlightPathOptions {
-  std::string type = "circle";   ///< circle | line | lawnmower
-  double altitude_m = 10.0;      ///< height above ground, m
-  double speed_m_s = 2.0;        ///< cruise speed, m/s
-  double accel_m_s2 = 0.8;       ///< speed ramp at start and end, m/s^2
-  double hover_s = 1.0;          ///< hover before and after the path, s
+  std::string type = "circle";       ///< circle | line | lawnmower
+  double altitude_m = 10.0;          ///< height above ground, m
+  double speed_m_s = 2.0;            ///< cruise speed, m/s
+  double accel_m_s2 = 0.8;           ///< speed ramp at start and end, m/s^2
+  double hover_s = 1.0;              ///< hover before and after the path, s
   std::string yaw_mode = "tangent";  ///< tangent (nose along the path) | fixed
-  double yaw_deg = 90.0;         ///< heading for yaw_mode fixed, deg from east
-  double yaw_smoothing_s = 0.4;  ///< Gaussian smoothing of the heading, s
-  double path_smoothing_s = 0.2; ///< Gaussian smoothing of the position (continuous tilt), s
+  double yaw_deg = 90.0;             ///< heading for yaw_mode fixed, deg from east
+  double yaw_smoothing_s = 0.4;      ///< Gaussian smoothing of the heading, s
+  double path_smoothing_s = 0.2;     ///< Gaussian smoothing of the position (continuous tilt), s
   CircleOptions circle;
-  LineOptions line;              ///< the line, and the lawnmower's first row
+  LineOptions line;  ///< the line, and the lawnmower's first row
   LawnmowerOptions lawnmower;
   WobbleOptions wobble;
-  uint64_t seed = 1;             ///< wobble seed
+  uint64_t seed = 1;  ///< wobble seed
 
   template <class V>
   void Fields(V& v) {

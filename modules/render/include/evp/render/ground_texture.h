@@ -3,9 +3,8 @@
 /// ground size and placement, kept as an image pyramid so minified views do not alias.
 
 #include <Eigen/Core>
-#include <opencv2/core.hpp>
-
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -21,17 +20,17 @@ namespace evp::render {
 /// The image is read with cv::IMREAD_IGNORE_ORIENTATION: the stored pixel grid is used as it is
 /// (the EXIF rotation of the aerial photos is ignored; the placement yaw does any rotation).
 struct GroundOptions {
-  std::string image_path = "";  ///< ground image (jpg/png...); "" = procedural texture
+  std::string image_path = "";         ///< ground image (jpg/png...); "" = procedural texture
   bool fallback_to_procedural = true;  ///< image_path unreadable: procedural (warns) or error
-  double metres_per_px = 0.02;  ///< ground sample distance of the image, m/px
-  double width_m = 0.0;         ///< ground width of the image, m; > 0 overrides metres_per_px
-  double centre_x_m = 0.0;      ///< world x (east) of the image centre, m
-  double centre_y_m = 0.0;      ///< world y (north) of the image centre, m
-  double yaw_deg = 0.0;         ///< counter-clockwise rotation of the image on the ground, deg
+  double metres_per_px = 0.02;         ///< ground sample distance of the image, m/px
+  double width_m = 0.0;            ///< ground width of the image, m; > 0 overrides metres_per_px
+  double centre_x_m = 0.0;         ///< world x (east) of the image centre, m
+  double centre_y_m = 0.0;         ///< world y (north) of the image centre, m
+  double yaw_deg = 0.0;            ///< counter-clockwise rotation of the image on the ground, deg
   std::string border = "reflect";  ///< outside the image: reflect | wrap (tiling) | constant
-  int border_value = 128;       ///< gray level outside the image when border = constant
-  bool color = false;           ///< keep BGR (true) or convert to 8-bit gray (false)
-  int max_pyramid_levels = 8;   ///< pyramid levels kept above the full image
+  int border_value = 128;          ///< gray level outside the image when border = constant
+  bool color = false;              ///< keep BGR (true) or convert to 8-bit gray (false)
+  int max_pyramid_levels = 8;      ///< pyramid levels kept above the full image
   ProceduralTextureOptions procedural;  ///< the generated texture (used without an image)
 
   template <class V>

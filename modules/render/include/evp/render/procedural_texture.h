@@ -3,9 +3,8 @@
 /// ../shared/data): multi-scale value noise (soil and vegetation patches down to pixel grain)
 /// with crop-row stripes, deterministic for a seed.
 
-#include <opencv2/core.hpp>
-
 #include <cstdint>
+#include <opencv2/core.hpp>
 
 namespace evp::render {
 

@@ -5,10 +5,9 @@
 /// blur and sensor noise. Pure computation: no files, threads or LCM.
 
 #include <Eigen/Geometry>
-#include <opencv2/core.hpp>
-
 #include <cstdint>
 #include <memory>
+#include <opencv2/core.hpp>
 
 #include "evp/render/camera_intrinsics.h"
 #include "evp/render/ground_texture.h"
@@ -25,11 +24,11 @@ struct RenderOptions {
   bool motion_blur = true;          ///< average over the exposure when a request gives one
   int motion_blur_max_samples = 8;  ///< most poses averaged for one blurred image
   double motion_blur_px_per_sample = 1.0;  ///< image motion per extra sample, px
-  bool antialias = true;            ///< sample a pyramid level matched to the minification
-  bool mip_blend = true;            ///< blend the two nearest levels (no popping with altitude)
-  double lod_bias = 0.0;            ///< added to log2(minification): > 0 blurrier, < 0 sharper
-  int sky_value = 0;                ///< gray level where a pixel's ray misses the ground
-  uint64_t seed = 1;                ///< noise seed; with the frame index selects the noise
+  bool antialias = true;                   ///< sample a pyramid level matched to the minification
+  bool mip_blend = true;  ///< blend the two nearest levels (no popping with altitude)
+  double lod_bias = 0.0;  ///< added to log2(minification): > 0 blurrier, < 0 sharper
+  int sky_value = 0;      ///< gray level where a pixel's ray misses the ground
+  uint64_t seed = 1;      ///< noise seed; with the frame index selects the noise
 
   template <class V>
   void Fields(V& v) {
@@ -99,8 +98,8 @@ class Renderer {
   std::shared_ptr<const GroundTexture> ground_;
   RenderOptions options_;
   Eigen::Matrix3d k_inv_;
-  cv::Mat rays_;       // CV_32FC2 undistorted normalized coordinates of every pixel
-  cv::Mat vignette_;   // CV_32FC(channels) brightness factor, empty without vignetting
+  cv::Mat rays_;      // CV_32FC2 undistorted normalized coordinates of every pixel
+  cv::Mat vignette_;  // CV_32FC(channels) brightness factor, empty without vignetting
   cv::Mat map_x_, map_y_, miss_, blend_a_, blend_b_, accum_, noise_;  // scratch
 };
 
