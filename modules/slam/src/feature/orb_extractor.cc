@@ -1,6 +1,7 @@
 #include "evp/slam/feature/orb_extractor.h"
 
 #include <opencv2/core/hal/interface.h>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -226,14 +227,31 @@ void OrbExtractor::DescribeLevel(int level, const std::vector<cv::KeyPoint>& kps
   }
   const int step = static_cast<int>(blurred.step1());
   const int n_points = static_cast<int>(pattern_.size());
+  // Pattern coordinates as separate arrays for the vectorised rotation below.
+  std::vector<float> px(n_points), py(n_points);
+  for (int j = 0; j < n_points; ++j) {
+    px[j] = pattern_[j].x;
+    py[j] = pattern_[j].y;
+  }
   std::vector<int> offsets(n_points);
   for (std::size_t i = 0; i < kps.size(); ++i) {
     const cv::KeyPoint& kp = kps[i];
     const float angle = kp.angle * static_cast<float>(CV_PI / 180.0);
     const float a = std::cos(angle), b = std::sin(angle);
-    for (int j = 0; j < n_points; ++j) {
-      const cv::Point2f& p = pattern_[j];
-      offsets[j] = cvRound(p.x * b + p.y * a) * step + cvRound(p.x * a - p.y * b);
+    // offset = round(x b + y a) * step + round(x a - y b): the pattern rotated by the angle.
+    int j = 0;
+#if CV_SIMD128
+    const cv::v_float32x4 va = cv::v_setall_f32(a), vb = cv::v_setall_f32(b);
+    const cv::v_int32x4 vstep = cv::v_setall_s32(step);
+    for (; j + 4 <= n_points; j += 4) {
+      const cv::v_float32x4 x = cv::v_load(px.data() + j), y = cv::v_load(py.data() + j);
+      const cv::v_int32x4 row = cv::v_round(x * vb + y * va);
+      const cv::v_int32x4 col = cv::v_round(x * va - y * vb);
+      cv::v_store(offsets.data() + j, row * vstep + col);
+    }
+#endif
+    for (; j < n_points; ++j) {
+      offsets[j] = cvRound(px[j] * b + py[j] * a) * step + cvRound(px[j] * a - py[j] * b);
     }
     const uchar* center = blurred.ptr<uchar>(cvRound(kp.pt.y) + pad) + cvRound(kp.pt.x) + pad;
     uchar* desc = out->ptr<uchar>(static_cast<int>(i));
