@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cmath>
 #include <random>
 
 #include "evp/slam/optimize/pose_reprojection_cost.h"
@@ -112,11 +113,19 @@ TEST(ReprojectionCost, ResidualIsWhitenedReprojectionError) {
   const Eigen::Vector2d expected = 0.5 * (kK.Project(c.q * c.x + c.t) - c.pixel);
   EXPECT_NEAR(r[0], expected.x(), 1e-9);
   EXPECT_NEAR(r[1], expected.y(), 1e-9);
-  // Behind the camera: evaluation refused.
-  const Eigen::Vector3d behind = c.q.inverse() * (Eigen::Vector3d(0, 0, -5) - c.t);
+  // Behind the camera: the cost stays finite (mirror projection), the kernel's in-front check
+  // refuses it, and a point on the camera plane is refused by both.
+  const Eigen::Vector3d behind = c.q.inverse() * (Eigen::Vector3d(1, 2, -5) - c.t);
   auto xb = Vec(behind);
   const double* pb[3] = {q.data(), t.data(), xb.data()};
-  EXPECT_FALSE(cost.Evaluate(pb, r, nullptr));
+  ASSERT_TRUE(cost.Evaluate(pb, r, nullptr));
+  EXPECT_TRUE(std::isfinite(r[0]) && std::isfinite(r[1]));
+  EXPECT_FALSE(EvaluateReprojection(kK, c.pixel, 0.5, q.data(), t.data(), xb.data(), r, nullptr,
+                                    nullptr, nullptr));
+  const Eigen::Vector3d plane = c.q.inverse() * (Eigen::Vector3d(1, 2, 0) - c.t);
+  auto xp = Vec(plane);
+  const double* pp[3] = {q.data(), t.data(), xp.data()};
+  EXPECT_FALSE(cost.Evaluate(pp, r, nullptr));
 }
 
 TEST(ReprojectionCost, CeresGradientCheckerOnManifold) {

@@ -9,7 +9,7 @@ bool PoseReprojectionCost::Evaluate(double const* const* parameters, double* res
   return EvaluateReprojection(intrinsics_, pixel_px_, sqrt_information_, parameters[0],
                               parameters[1], point_in_world_.data(), residuals,
                               jacobians ? jacobians[0] : nullptr,
-                              jacobians ? jacobians[1] : nullptr, nullptr);
+                              jacobians ? jacobians[1] : nullptr, nullptr, false);
 }
 
 }  // namespace evp::slam

@@ -1,5 +1,7 @@
 #include "evp/slam/optimize/reprojection_cost.h"
 
+#include <cmath>
+
 #include <Eigen/Geometry>
 
 namespace evp::slam {
@@ -7,7 +9,7 @@ namespace evp::slam {
 bool EvaluateReprojection(const PinholeIntrinsics& intrinsics, const Eigen::Vector2d& pixel_px,
                           double sqrt_information, const double* q_xyzw, const double* t,
                           const double* point_in_world, double* residuals, double* jac_q,
-                          double* jac_t, double* jac_point) {
+                          double* jac_t, double* jac_point, bool require_in_front) {
   const Eigen::Map<const Eigen::Vector3d> v(q_xyzw);
   const double w = q_xyzw[3];
   const Eigen::Map<const Eigen::Vector3d> p(point_in_world);
@@ -16,7 +18,7 @@ bool EvaluateReprojection(const PinholeIntrinsics& intrinsics, const Eigen::Vect
   const Eigen::Vector3d vxp = v.cross(p);
   const Eigen::Vector3d rp = (w * w - v.squaredNorm()) * p + 2.0 * vp * v + 2.0 * w * vxp;
   const Eigen::Vector3d pc = rp + tt;
-  if (!(pc.z() > 1e-9)) return false;
+  if (require_in_front ? !(pc.z() > 1e-9) : !(std::abs(pc.z()) > 1e-9)) return false;
   const double inv_z = 1.0 / pc.z();
   residuals[0] =
       sqrt_information * (intrinsics.fx * pc.x() * inv_z + intrinsics.cx - pixel_px.x());
@@ -57,7 +59,7 @@ bool ReprojectionCost::Evaluate(double const* const* parameters, double* residua
                               parameters[1], parameters[2], residuals,
                               jacobians ? jacobians[0] : nullptr,
                               jacobians ? jacobians[1] : nullptr,
-                              jacobians ? jacobians[2] : nullptr);
+                              jacobians ? jacobians[2] : nullptr, false);
 }
 
 }  // namespace evp::slam

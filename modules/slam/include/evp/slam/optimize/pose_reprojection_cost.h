@@ -10,7 +10,8 @@
 namespace evp::slam {
 
 /// As ReprojectionCost with the point fixed: parameter blocks [0] quaternion (x, y, z, w) of
-/// cam_from_world (use ceres::EigenQuaternionManifold), [1] its translation (3).
+/// cam_from_world (use ceres::EigenQuaternionManifold), [1] its translation (3). Same behaviour
+/// behind the camera as ReprojectionCost.
 class PoseReprojectionCost final : public ceres::SizedCostFunction<2, 4, 3> {
  public:
   PoseReprojectionCost(const PinholeIntrinsics& intrinsics, const Eigen::Vector3d& point_in_world,

@@ -17,8 +17,10 @@ namespace evp::slam {
 ///   [2] point_in_world (3).
 /// The rotation is evaluated as R(q) p = (w^2 - |v|^2) p + 2 (v.p) v + 2 w (v x p), i.e. exactly
 /// for unit q, and the Jacobian w.r.t. q is the derivative of that expression in the 4 ambient
-/// coordinates (the manifold projects it to the tangent space). Evaluate returns false when the
-/// point is not in front of the camera (z <= 1e-9), so Ceres rejects such a step.
+/// coordinates (the manifold projects it to the tangent space). Evaluate returns false only when
+/// the point is on the camera plane (|z| <= 1e-9); behind the camera it projects through the
+/// mirror (finite residual), so one wild point cannot make Ceres reject a whole LM step. Callers
+/// classify observations with depth <= 0 as outliers afterwards.
 class ReprojectionCost final : public ceres::SizedCostFunction<2, 4, 3, 3> {
  public:
   /// `sqrt_information` = 1 / sigma_px of the keypoint's pyramid level.
@@ -37,10 +39,11 @@ class ReprojectionCost final : public ceres::SizedCostFunction<2, 4, 3, 3> {
 
 /// Shared kernel of the reprojection costs: residual and, if the pointers are non-null,
 /// d(residual)/d(q) (2x4, row-major), d/d(t) (2x3), d/d(point_in_world) (2x3). Returns false if
-/// the point is not in front of the camera. Used by ReprojectionCost and PoseReprojectionCost.
+/// the point is not in front of the camera (z <= 1e-9), or, with `require_in_front` = false,
+/// only if |z| <= 1e-9. Used by ReprojectionCost and PoseReprojectionCost (with false).
 bool EvaluateReprojection(const PinholeIntrinsics& intrinsics, const Eigen::Vector2d& pixel_px,
                           double sqrt_information, const double* q_xyzw, const double* t,
                           const double* point_in_world, double* residuals, double* jac_q,
-                          double* jac_t, double* jac_point);
+                          double* jac_t, double* jac_point, bool require_in_front = true);
 
 }  // namespace evp::slam
