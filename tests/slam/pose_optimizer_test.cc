@@ -65,6 +65,9 @@ TEST(OptimizePose, ConvergesFromPerturbedPoseAndFlagsOutliers) {
   EXPECT_EQ(r->num_inliers,
             static_cast<int>(std::count(r->outliers.begin(), r->outliers.end(), false)));
   EXPECT_LT(r->inlier_rms_px, 1.6);
+  const Eigen::Matrix3d rot = r->cam_from_world.linear();
+  EXPECT_LT((rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(rot.determinant(), 1.0, 1e-12);
 }
 
 TEST(OptimizePose, InitialOutliersAreReclassified) {

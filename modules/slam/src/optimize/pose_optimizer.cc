@@ -155,6 +155,8 @@ std::optional<PoseOptimizationResult> OptimizePose(
     }
     if (num_inliers < options.min_observations) break;
   }
+  // Exp(w) R updates accumulate rounding: return an exactly orthonormal rotation.
+  r = Eigen::Quaterniond(r).normalized().toRotationMatrix();
   PoseOptimizationResult out;
   out.cam_from_world.linear() = r;
   out.cam_from_world.translation() = t;
