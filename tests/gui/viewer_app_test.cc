@@ -149,6 +149,13 @@ TEST(EvpViewer, RejectsUnknownConfigKeysAndArguments) {
   EXPECT_EQ(WaitExit(Spawn(bin + " --after 3 >/dev/null 2>&1"), 10), 2);
 }
 
+TEST(EvpViewer, WithoutADisplayTheWindowModeFailsClearly) {
+  EXPECT_EQ(WaitExit(Spawn("env -u DISPLAY " + BinDir() +
+                           "/evp-viewer --lcm-url memq:// > gui_nodisplay.log 2>&1"),
+                     10),
+            1);
+}
+
 TEST(EvpViewer, HeadlessSnapshotOfACircleFlight) {
   EVP_REQUIRE_NETNS();
   const std::string png = "gui_headless_snapshot.png";

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 
 #include "evp/common/channels.h"
 #include "evp/common/log.h"
@@ -124,7 +125,16 @@ int64_t ViewerApp::SendCommand(int8_t type) {
 
 int ViewerApp::RunWindow(const StopToken& stop) {
   const WindowOptions& w = options_.window;
+  const char* display = std::getenv("DISPLAY");
+  if (display == nullptr || *display == '\0') {
+    spdlog::error("no X display (DISPLAY is not set): use --headless-snapshot, or xvfb-run");
+    return 1;
+  }
   auto win = mrpt::gui::CDisplayWindow3D::Create(Title(), w.width, w.height);
+  if (!win->isOpen()) {
+    spdlog::error("cannot open the window on display {}", display);
+    return 1;
+  }
   WindowSizeObserver size(w.width, w.height);
   size.observeBegin(*win);
   win->setMinRange(0.05f);
