@@ -53,7 +53,7 @@ CircleFlight::CircleFlight(double radius_m, double altitude_m, double period_s, 
 
 void CircleFlight::CameraAt(double t_s, double p[3], double q[4]) const {
   const double w = 2 * M_PI / period_s_;
-  const double a = w * t_s - M_PI;  // starts at the origin, centre (radius, 0)
+  const double a = w * t_s - M_PI;                // starts at the origin, centre (radius, 0)
   const double climb = std::min(1.0, t_s / 4.0);  // take-off over 4 s
   p[0] = radius_m_ + radius_m_ * std::cos(a);
   p[1] = radius_m_ * std::sin(a);
@@ -67,7 +67,8 @@ void CircleFlight::CameraAt(double t_s, double p[3], double q[4]) const {
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
       R[3 * i + j] = 0;
-      for (int k = 0; k < 3; ++k) R[3 * i + j] += world_from_body[3 * i + k] * body_from_camera[3 * k + j];
+      for (int k = 0; k < 3; ++k)
+        R[3 * i + j] += world_from_body[3 * i + k] * body_from_camera[3 * k + j];
     }
   }
   QuaternionFromMatrix(R, q);

@@ -1,6 +1,8 @@
 // evp-viewer over real UDP multicast inside a private network namespace: keyboard commands and
 // their acknowledgements in-process, then the program itself fed by a synthetic circle flight,
 // once rendering off-screen (--headless-snapshot) and once in a window under Xvfb.
+#include "evp/gui/viewer_app.h"
+
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -16,7 +18,6 @@
 
 #include "evp/common/channels.h"
 #include "evp/common/time.h"
-#include "evp/gui/viewer_app.h"
 #include "evp/gui/viewer_panels.h"
 #include "flight_publisher.h"
 #include "png_checks.h"
@@ -91,10 +92,9 @@ TEST(ViewerApp, KeyCommandsGoOutWithIncreasingIdsAndAcksAreLogged) {
   to.lcm_url = kUrl;
   transport::Bus drone(to);
   std::vector<evp::mission_cmd_t> received;
-  drone.Subscribe<evp::mission_cmd_t>(channels::kMissionCmd,
-                                      [&](const evp::mission_cmd_t& c, const transport::RxInfo&) {
-                                        received.push_back(c);
-                                      });
+  drone.Subscribe<evp::mission_cmd_t>(
+      channels::kMissionCmd,
+      [&](const evp::mission_cmd_t& c, const transport::RxInfo&) { received.push_back(c); });
   StopToken stop;
   int rc = -1;
   std::thread viewer([&] { rc = app.RunSnapshot(stop, "gui_inprocess_snapshot.png", 30.0); });
@@ -126,9 +126,9 @@ TEST(ViewerApp, KeyCommandsGoOutWithIncreasingIdsAndAcksAreLogged) {
     for (const auto& e : snap->events) {
       accepted |= e.kind == LinkEvent::Kind::kAckAccepted &&
                   e.text.find("#100 START accepted by drone") != std::string::npos;
-      refused |= e.kind == LinkEvent::Kind::kAckRefused &&
-                 e.text.find("#101 RESET_SLAM REFUSED by drone: not while flying") !=
-                     std::string::npos;
+      refused |=
+          e.kind == LinkEvent::Kind::kAckRefused &&
+          e.text.find("#101 RESET_SLAM REFUSED by drone: not while flying") != std::string::npos;
     }
   }
   stop.RequestStop();

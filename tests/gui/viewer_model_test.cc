@@ -127,7 +127,7 @@ TEST(ViewerModel, GapOnPoseIsLinkLostThenBack) {
   ViewerModel m;  // gap threshold 0.5 s
   int64_t t = kT0;
   for (int i = 0; i < 10; ++i, t += 100000) m.OnPose(PoseAt(t, 0), t);  // 10 Hz
-  m.Tick(t + 300000);  // 0.4 s silent: not yet
+  m.Tick(t + 300000);                                                   // 0.4 s silent: not yet
   EXPECT_TRUE(EventsOf(*m.Snapshot(t + 300000), LinkEvent::Kind::kLinkLost).empty());
   m.Tick(t + 500000);  // 0.6 s silent
   auto s = m.Snapshot(t + 500000);
@@ -279,7 +279,7 @@ TEST(ViewerModel, HistoriesAreBounded) {
 }
 
 TEST(ViewerModel, RatesPerChannel) {
-  ViewerModel m;  // 2 s window
+  ViewerModel m;                  // 2 s window
   for (int i = 0; i < 50; ++i) {  // 5 s at 10 Hz
     const int64_t t = kT0 + i * 100000;
     m.OnPose(PoseAt(t, 0), t);

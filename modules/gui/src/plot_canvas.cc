@@ -15,7 +15,7 @@ const TColor kGrid(225, 225, 225);
 const TColor kText(30, 30, 30);
 const TColor kNote(200, 40, 20);
 const TColor kBackground(255, 255, 255);
-constexpr int kSmallW = 6;   // "6x13" glyph size
+constexpr int kSmallW = 6;  // "6x13" glyph size
 constexpr int kSmallH = 13;
 constexpr int kTitleH = 15;  // "9x15B"
 
@@ -152,8 +152,7 @@ void DrawPlot(mrpt::img::CImage& img, int x, int y, int w, int h, const PlotSpec
     img.line(left, Y, right, Y, kGrid);
     img.line(left - 4, Y, left, Y, kAxis);
     const std::string label = TickLabel(t, ystep);
-    img.textOut(left - 6 - static_cast<int>(label.size()) * kSmallW, Y - kSmallH / 2, label,
-                kText);
+    img.textOut(left - 6 - static_cast<int>(label.size()) * kSmallW, Y - kSmallH / 2, label, kText);
   }
   img.rectangle(left, top, right, bottom, kAxis);
   // Axis labels: x centred below, y written vertically letter by letter on the left.

@@ -1,9 +1,9 @@
 #include "evp/gui/scene_builder.h"
 
 #include <mrpt/opengl/CGridPlaneXY.h>
+#include <mrpt/opengl/COpenGLViewport.h>
 #include <mrpt/opengl/CPointCloud.h>
 #include <mrpt/opengl/CSetOfLines.h>
-#include <mrpt/opengl/COpenGLViewport.h>
 #include <mrpt/opengl/stock_objects.h>
 
 #include <algorithm>
@@ -111,8 +111,8 @@ ViewFit FitView(const ViewerSnapshot& snap) {
   if (!b.valid) return fit;
   for (int i = 0; i < 3; ++i) fit.target_m[i] = 0.5 * (b.lo[i] + b.hi[i]);
   fit.target_m[2] = 0.5 * (std::min(b.lo[2], 0.0) + b.hi[2]);
-  const double span = std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], 2.0 * (b.hi[2] - b.lo[2]),
-                                4.0});
+  const double span =
+      std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], 2.0 * (b.hi[2] - b.lo[2]), 4.0});
   fit.distance_m = 2.2 * span;
   return fit;
 }
@@ -123,8 +123,7 @@ mrpt::opengl::COpenGLScene::Ptr SceneBuilder::Build(const ViewerSnapshot& snap, 
   const double split = 1.0 - options_.plots_width;
   const int plots_w = std::max(64, static_cast<int>(std::lround(width * options_.plots_width)));
   const int status_w = std::max(64, width - plots_w);
-  const int status_h =
-      std::max(64, static_cast<int>(std::lround(height * options_.status_height)));
+  const int status_h = std::max(64, static_cast<int>(std::lround(height * options_.status_height)));
 
   // 3D view.
   auto main = scene->getViewport("main");
@@ -146,7 +145,11 @@ mrpt::opengl::COpenGLScene::Ptr SceneBuilder::Build(const ViewerSnapshot& snap, 
       z = std::min(0.0, box.lo[2]);
     }
     const double span = std::max(hi_x - lo_x, hi_y - lo_y);
-    const double cell = span > 400 ? 20.0 : span > 150 ? 10.0 : span > 60 ? 5.0 : span > 25 ? 2.0 : 1.0;
+    const double cell = span > 400   ? 20.0
+                        : span > 150 ? 10.0
+                        : span > 60  ? 5.0
+                        : span > 25  ? 2.0
+                                     : 1.0;
     lo_x = std::floor(lo_x / cell) * cell;
     hi_x = std::ceil(hi_x / cell) * cell;
     lo_y = std::floor(lo_y / cell) * cell;

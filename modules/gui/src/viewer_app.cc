@@ -61,13 +61,14 @@ ViewerApp::ViewerApp(const ViewerOptions& options)
   });
   bus_->Subscribe<evp::body_state_t>(
       channels::kGroundTruth,
-      [this](const evp::body_state_t& m, const RxInfo& rx) { model_.OnGroundTruth(m, rx.recv_utime); },
+      [this](const evp::body_state_t& m, const RxInfo& rx) {
+        model_.OnGroundTruth(m, rx.recv_utime);
+      },
       200);
-  bus_->Subscribe<evp::slam_map_t>(channels::kSlamMap,
-                                   [this](const evp::slam_map_t& m, const RxInfo& rx) {
-                                     model_.OnSlamMap(m, rx.recv_utime);
-                                   },
-                                   4);
+  bus_->Subscribe<evp::slam_map_t>(
+      channels::kSlamMap,
+      [this](const evp::slam_map_t& m, const RxInfo& rx) { model_.OnSlamMap(m, rx.recv_utime); },
+      4);
   bus_->Subscribe<evp::slam_status_t>(channels::kSlamStatus,
                                       [this](const evp::slam_status_t& m, const RxInfo& rx) {
                                         model_.OnSlamStatus(m, rx.recv_utime);
@@ -82,11 +83,9 @@ ViewerApp::ViewerApp(const ViewerOptions& options)
                                         model_.OnNodeStatus(m, rx.recv_utime);
                                       });
   if (options_.watch_images) {
-    bus_->Subscribe<evp::image_t>(channels::kImage,
-                                  [this](const evp::image_t& m, const RxInfo& rx) {
-                                    model_.OnImage(m, rx.recv_utime);
-                                  },
-                                  8);
+    bus_->Subscribe<evp::image_t>(
+        channels::kImage,
+        [this](const evp::image_t& m, const RxInfo& rx) { model_.OnImage(m, rx.recv_utime); }, 8);
   }
   spdlog::info("listening on {} (vehicle '{}')", bus_->url(), options_.transport.vehicle_id);
 }
@@ -94,8 +93,8 @@ ViewerApp::ViewerApp(const ViewerOptions& options)
 ViewerApp::~ViewerApp() { StopBusThread(); }
 
 std::string ViewerApp::Title() const {
-  return "EVP base station  -  vehicle " +
-         (options_.transport.vehicle_id.empty() ? std::string("(default)")
+  return "EVP base station  -  vehicle " + (options_.transport.vehicle_id.empty()
+                                                ? std::string("(default)")
                                                 : options_.transport.vehicle_id);
 }
 
@@ -169,9 +168,9 @@ int ViewerApp::RunWindow(const StopToken& stop) {
     // (or on 'f'); the user's azimuth and elevation are kept.
     if (snap->has_pose || snap->has_truth_camera) {
       const ViewFit f = FitView(*snap);
-      const double moved_m = std::hypot(f.target_m[0] - fitted_target[0],
-                                        f.target_m[1] - fitted_target[1],
-                                        f.target_m[2] - fitted_target[2]);
+      const double moved_m =
+          std::hypot(f.target_m[0] - fitted_target[0], f.target_m[1] - fitted_target[1],
+                     f.target_m[2] - fitted_target[2]);
       if (refit || fitted_distance_m <= 0 || f.distance_m > 1.15 * fitted_distance_m ||
           moved_m > 0.1 * fitted_distance_m) {
         fitted_target = f.target_m;

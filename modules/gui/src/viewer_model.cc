@@ -79,9 +79,10 @@ void ViewerModel::NoteMessageLocked(const std::string& channel, int64_t recv_uti
     AddEventLocked(recv_utime, LinkEvent::Kind::kFirstMessage, channel,
                    "first message on " + channel);
   } else if (c.lost) {
-    AddEventLocked(recv_utime, LinkEvent::Kind::kLinkBack, channel,
-                   "link back: " + channel + " after " +
-                       Format("%.1f s", 1e-6 * static_cast<double>(recv_utime - c.last_recv_utime)));
+    AddEventLocked(
+        recv_utime, LinkEvent::Kind::kLinkBack, channel,
+        "link back: " + channel + " after " +
+            Format("%.1f s", 1e-6 * static_cast<double>(recv_utime - c.last_recv_utime)));
   }
   c.lost = false;
   ++c.count;
@@ -254,8 +255,8 @@ std::string ViewerModel::CommandLabelLocked(int64_t command_id) const {
   return label;
 }
 
-void ViewerModel::NoteAcksLocked(const std::string& source,
-                                 const std::vector<evp::cmd_ack_t>& acks, int64_t recv_utime) {
+void ViewerModel::NoteAcksLocked(const std::string& source, const std::vector<evp::cmd_ack_t>& acks,
+                                 int64_t recv_utime) {
   for (const auto& ack : acks) {
     if (!acks_seen_.insert({source, ack.command_id}).second) continue;  // repeated in each msg
     if (ack.accepted) {
@@ -263,8 +264,8 @@ void ViewerModel::NoteAcksLocked(const std::string& source,
                      "ack " + CommandLabelLocked(ack.command_id) + " accepted by " + source);
     } else {
       AddEventLocked(recv_utime, LinkEvent::Kind::kAckRefused, "",
-                     "ack " + CommandLabelLocked(ack.command_id) + " REFUSED by " + source +
-                         ": " + (ack.reason.empty() ? "(no reason)" : ack.reason));
+                     "ack " + CommandLabelLocked(ack.command_id) + " REFUSED by " + source + ": " +
+                         (ack.reason.empty() ? "(no reason)" : ack.reason));
     }
   }
 }
@@ -364,8 +365,9 @@ std::shared_ptr<const ViewerSnapshot> ViewerModel::Snapshot(int64_t now_utime) c
     st.count = c.count;
     st.age_s = 1e-6 * static_cast<double>(now_utime - c.last_recv_utime);
     st.lost = c.lost || (Watched(name) && now_utime - c.last_recv_utime > gap_us);
-    const auto n = std::count_if(c.recent_recv.begin(), c.recent_recv.end(),
-                                 [&](int64_t t) { return t > now_utime - window_us && t <= now_utime; });
+    const auto n = std::count_if(c.recent_recv.begin(), c.recent_recv.end(), [&](int64_t t) {
+      return t > now_utime - window_us && t <= now_utime;
+    });
     if (now_utime - c.first_recv_utime >= window_us) {
       st.rate_hz = static_cast<double>(n) / options_.rate_window_s;
     } else if (n >= 2 && c.last_recv_utime > c.first_recv_utime) {
@@ -383,51 +385,81 @@ std::shared_ptr<const ViewerSnapshot> ViewerModel::Snapshot(int64_t now_utime) c
 
 const char* TrackingStateName(int state) {
   switch (state) {
-    case evp::pose_t::STATE_INITIALIZING: return "INITIALIZING";
-    case evp::pose_t::STATE_OK: return "OK";
-    case evp::pose_t::STATE_LOST: return "LOST";
-    case evp::pose_t::STATE_RELOCALIZED: return "RELOCALIZED";
-    case evp::pose_t::STATE_DISABLED: return "DISABLED";
-    default: return "-";
+    case evp::pose_t::STATE_INITIALIZING:
+      return "INITIALIZING";
+    case evp::pose_t::STATE_OK:
+      return "OK";
+    case evp::pose_t::STATE_LOST:
+      return "LOST";
+    case evp::pose_t::STATE_RELOCALIZED:
+      return "RELOCALIZED";
+    case evp::pose_t::STATE_DISABLED:
+      return "DISABLED";
+    default:
+      return "-";
   }
 }
 
 const char* MissionStateName(int state) {
   switch (state) {
-    case evp::telemetry_t::MISSION_IDLE: return "IDLE";
-    case evp::telemetry_t::MISSION_CONFIGURED: return "CONFIGURED";
-    case evp::telemetry_t::MISSION_TAKING_OFF: return "TAKING_OFF";
-    case evp::telemetry_t::MISSION_FLYING: return "FLYING";
-    case evp::telemetry_t::MISSION_PAUSED: return "PAUSED";
-    case evp::telemetry_t::MISSION_RETURNING: return "RETURNING";
-    case evp::telemetry_t::MISSION_LANDING: return "LANDING";
-    case evp::telemetry_t::MISSION_LANDED: return "LANDED";
-    case evp::telemetry_t::MISSION_FAILSAFE: return "FAILSAFE";
-    default: return "-";
+    case evp::telemetry_t::MISSION_IDLE:
+      return "IDLE";
+    case evp::telemetry_t::MISSION_CONFIGURED:
+      return "CONFIGURED";
+    case evp::telemetry_t::MISSION_TAKING_OFF:
+      return "TAKING_OFF";
+    case evp::telemetry_t::MISSION_FLYING:
+      return "FLYING";
+    case evp::telemetry_t::MISSION_PAUSED:
+      return "PAUSED";
+    case evp::telemetry_t::MISSION_RETURNING:
+      return "RETURNING";
+    case evp::telemetry_t::MISSION_LANDING:
+      return "LANDING";
+    case evp::telemetry_t::MISSION_LANDED:
+      return "LANDED";
+    case evp::telemetry_t::MISSION_FAILSAFE:
+      return "FAILSAFE";
+    default:
+      return "-";
   }
 }
 
 const char* PositionSourceName(int source) {
   switch (source) {
-    case evp::telemetry_t::SOURCE_GPS: return "GPS";
-    case evp::telemetry_t::SOURCE_VISION: return "VISION";
-    case evp::telemetry_t::SOURCE_NONE: return "NONE";
-    default: return "-";
+    case evp::telemetry_t::SOURCE_GPS:
+      return "GPS";
+    case evp::telemetry_t::SOURCE_VISION:
+      return "VISION";
+    case evp::telemetry_t::SOURCE_NONE:
+      return "NONE";
+    default:
+      return "-";
   }
 }
 
 const char* CommandTypeName(int type) {
   switch (type) {
-    case evp::mission_cmd_t::TYPE_CONFIGURE: return "CONFIGURE";
-    case evp::mission_cmd_t::TYPE_START: return "START";
-    case evp::mission_cmd_t::TYPE_STOP: return "STOP";
-    case evp::mission_cmd_t::TYPE_RESUME: return "RESUME";
-    case evp::mission_cmd_t::TYPE_ENABLE_ESTIMATION: return "ENABLE_ESTIMATION";
-    case evp::mission_cmd_t::TYPE_DISABLE_ESTIMATION: return "DISABLE_ESTIMATION";
-    case evp::mission_cmd_t::TYPE_RESET_SLAM: return "RESET_SLAM";
-    case evp::mission_cmd_t::TYPE_RETURN: return "RETURN";
-    case evp::mission_cmd_t::TYPE_LAND: return "LAND";
-    default: return "?";
+    case evp::mission_cmd_t::TYPE_CONFIGURE:
+      return "CONFIGURE";
+    case evp::mission_cmd_t::TYPE_START:
+      return "START";
+    case evp::mission_cmd_t::TYPE_STOP:
+      return "STOP";
+    case evp::mission_cmd_t::TYPE_RESUME:
+      return "RESUME";
+    case evp::mission_cmd_t::TYPE_ENABLE_ESTIMATION:
+      return "ENABLE_ESTIMATION";
+    case evp::mission_cmd_t::TYPE_DISABLE_ESTIMATION:
+      return "DISABLE_ESTIMATION";
+    case evp::mission_cmd_t::TYPE_RESET_SLAM:
+      return "RESET_SLAM";
+    case evp::mission_cmd_t::TYPE_RETURN:
+      return "RETURN";
+    case evp::mission_cmd_t::TYPE_LAND:
+      return "LAND";
+    default:
+      return "?";
   }
 }
 

@@ -45,11 +45,15 @@ std::string UnalignedNote(const ViewerSnapshot& snap) {
 
 TColor TrackingColour(int state) {
   switch (state) {
-    case evp::pose_t::STATE_OK: return style::kGood;
+    case evp::pose_t::STATE_OK:
+      return style::kGood;
     case evp::pose_t::STATE_RELOCALIZED:
-    case evp::pose_t::STATE_INITIALIZING: return style::kWarn;
-    case evp::pose_t::STATE_LOST: return style::kBad;
-    default: return style::kPanelDim;
+    case evp::pose_t::STATE_INITIALIZING:
+      return style::kWarn;
+    case evp::pose_t::STATE_LOST:
+      return style::kBad;
+    default:
+      return style::kPanelDim;
   }
 }
 
@@ -58,13 +62,18 @@ TColor EventColour(const LinkEvent& e) {
     case LinkEvent::Kind::kLinkLost:
     case LinkEvent::Kind::kAckRefused:
     case LinkEvent::Kind::kRejects:
-    case LinkEvent::Kind::kNodeMessage: return style::kBad;
+    case LinkEvent::Kind::kNodeMessage:
+      return style::kBad;
     case LinkEvent::Kind::kLinkBack:
-    case LinkEvent::Kind::kAckAccepted: return style::kGood;
-    case LinkEvent::Kind::kCommandSent: return TColor(120, 190, 255);
+    case LinkEvent::Kind::kAckAccepted:
+      return style::kGood;
+    case LinkEvent::Kind::kCommandSent:
+      return TColor(120, 190, 255);
     case LinkEvent::Kind::kTrackingChange:
-    case LinkEvent::Kind::kReset: return style::kWarn;
-    default: return style::kPanelText;
+    case LinkEvent::Kind::kReset:
+      return style::kWarn;
+    default:
+      return style::kPanelText;
   }
 }
 
@@ -205,21 +214,21 @@ mrpt::img::CImage DrawStatusPanel(const ViewerSnapshot& snap, int width, int hei
   row("tracking", TrackingStateName(snap.tracking_state), TrackingColour(snap.tracking_state));
   row("features", Printf("%d    resets %d", snap.tracked_features, snap.reset_counter),
       snap.reset_counter > 0 ? style::kWarn : style::kPanelText);
-  row("map", Printf("%d keyframes  %d points", snap.num_keyframes,
-                    std::max(snap.num_map_points, snap.map_total_points)),
+  row("map",
+      Printf("%d keyframes  %d points", snap.num_keyframes,
+             std::max(snap.num_map_points, snap.map_total_points)),
       style::kPanelText);
   row("timing", Printf("track %.1f ms  pose %.1f ms", snap.track_ms, snap.processing_ms),
       style::kPanelText);
   if (snap.has_telemetry) {
-    row("mission", Printf("%s  on %s  est %s", MissionStateName(snap.mission_state),
-                          PositionSourceName(snap.position_source),
-                          snap.estimation_enabled ? "ON" : "off"),
-        snap.mission_state == evp::telemetry_t::MISSION_FAILSAFE ? style::kBad
-                                                                 : style::kPanelText);
-    const char* gps = snap.gps_fix == evp::telemetry_t::GPS_3D     ? "3D"
-                      : snap.gps_fix == evp::telemetry_t::GPS_2D   ? "2D"
+    row("mission",
+        Printf("%s  on %s  est %s", MissionStateName(snap.mission_state),
+               PositionSourceName(snap.position_source), snap.estimation_enabled ? "ON" : "off"),
+        snap.mission_state == evp::telemetry_t::MISSION_FAILSAFE ? style::kBad : style::kPanelText);
+    const char* gps = snap.gps_fix == evp::telemetry_t::GPS_3D       ? "3D"
+                      : snap.gps_fix == evp::telemetry_t::GPS_2D     ? "2D"
                       : snap.gps_fix == evp::telemetry_t::GPS_DENIED ? "DENIED"
-                                                                    : "none";
+                                                                     : "none";
     row("drone", Printf("gps %s  battery %.1f V", gps, snap.battery_v), style::kPanelText);
     row("pose age", Printf("%.2f s at the drone", snap.pose_age_s),
         snap.pose_age_s > 0.5f || snap.pose_age_s < 0 ? style::kWarn : style::kPanelText);
@@ -228,7 +237,7 @@ mrpt::img::CImage DrawStatusPanel(const ViewerSnapshot& snap, int width, int hei
   }
   // Rates, two channels a line.
   y += 3;
-  static const char* kOrder[] = {channels::kImage,    channels::kPose,    channels::kTelemetry,
+  static const char* kOrder[] = {channels::kImage,       channels::kPose,    channels::kTelemetry,
                                  channels::kGroundTruth, channels::kSlamMap, channels::kSlamStatus,
                                  channels::kStatus};
   int i = 0;

@@ -12,9 +12,9 @@ namespace evp::gui {
 
 /// One keyboard binding.
 struct KeyBinding {
-  char key;               ///< lower-case key
-  int8_t type;            ///< mission_cmd_t::TYPE_*
-  const char* help;       ///< what it does, a word or two for the on-screen legend
+  char key;          ///< lower-case key
+  int8_t type;       ///< mission_cmd_t::TYPE_*
+  const char* help;  ///< what it does, a word or two for the on-screen legend
 };
 
 /// Every binding: s start, p stop/pause, r resume, e/d enable/disable estimation, l land,

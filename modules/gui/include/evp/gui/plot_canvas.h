@@ -17,9 +17,9 @@ struct PlotSeries {
   std::vector<double> x;
   std::vector<double> y;
   mrpt::img::TColor color{0, 0, 0};
-  std::string label;          ///< legend entry; "" = not in the legend
-  unsigned int width = 1;     ///< line width, pixels
-  bool mark_last = false;     ///< draw a marker on the last point
+  std::string label;       ///< legend entry; "" = not in the legend
+  unsigned int width = 1;  ///< line width, pixels
+  bool mark_last = false;  ///< draw a marker on the last point
 };
 
 /// A plot: data and decorations.
@@ -28,12 +28,12 @@ struct PlotSpec {
   std::string x_label;
   std::string y_label;
   std::vector<PlotSeries> series;
-  bool equal_aspect = false;                       ///< same scale on both axes (maps)
+  bool equal_aspect = false;                         ///< same scale on both axes (maps)
   std::optional<std::pair<double, double>> x_range;  ///< fixed x range, else from the data
   std::optional<std::pair<double, double>> y_range;  ///< fixed y range, else from the data
-  bool y_from_zero = false;                        ///< include y = 0 in the automatic range
-  std::string note;                                ///< a warning line under the title ("" none)
-  std::string empty_text = "waiting for data";     ///< shown when there is nothing to draw
+  bool y_from_zero = false;                          ///< include y = 0 in the automatic range
+  std::string note;                                  ///< a warning line under the title ("" none)
+  std::string empty_text = "waiting for data";       ///< shown when there is nothing to draw
 };
 
 /// Tick positions covering [lo, hi] with about `target` steps of 1, 2 or 5 x 10^k.

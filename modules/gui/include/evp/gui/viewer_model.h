@@ -42,8 +42,8 @@ struct ViewerModelOptions {
   int max_pending_poses = 200;        ///< poses waiting for a later truth to pair with
   int max_link_events = 200;          ///< link-event log, events
   double link_gap_s = 0.5;            ///< silence on IMAGE/POSE/TELEMETRY that means "link lost", s
-  double truth_match_max_dt_s = 0.05; ///< largest |t_truth - t_pose| paired as an error sample, s
-  double rate_window_s = 2.0;         ///< window of the per-channel rates, s
+  double truth_match_max_dt_s = 0.05;  ///< largest |t_truth - t_pose| paired as an error sample, s
+  double rate_window_s = 2.0;          ///< window of the per-channel rates, s
 
   template <class V>
   void Fields(V& v) {
@@ -112,9 +112,9 @@ class ViewerModel {
 
   std::map<std::string, ChannelState> channels_;
   std::deque<TimedPoint> estimate_;
-  std::deque<TimedPoint> truth_;            // trajectory for drawing (bounded by points)
-  std::deque<TimedPoint> truth_recent_;     // for pairing, sorted by utime
-  std::deque<TimedPoint> pending_;          // estimates newer than the newest truth
+  std::deque<TimedPoint> truth_;         // trajectory for drawing (bounded by points)
+  std::deque<TimedPoint> truth_recent_;  // for pairing, sorted by utime
+  std::deque<TimedPoint> pending_;       // estimates newer than the newest truth
   std::deque<ErrorSample> errors_;
   std::deque<LinkEvent> events_;
 
@@ -140,8 +140,8 @@ class ViewerModel {
   evp::telemetry_t telemetry_;  // latest, acks cleared
 
   std::map<std::pair<std::string, std::string>, int64_t> reject_counters_;  // (node, name)
-  std::map<std::string, std::string> node_messages_;                       // node -> message
-  std::set<std::pair<std::string, int64_t>> acks_seen_;                    // (source, id)
+  std::map<std::string, std::string> node_messages_;                        // node -> message
+  std::set<std::pair<std::string, int64_t>> acks_seen_;                     // (source, id)
   std::map<int64_t, int> commands_sent_;                                    // id -> type
   int64_t last_command_id_ = 0;
 };

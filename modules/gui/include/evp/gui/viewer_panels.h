@@ -15,11 +15,11 @@ namespace evp::gui {
 
 /// Colours shared by the 3D scene and the panels.
 namespace style {
-inline const mrpt::img::TColor kEstimate(255, 120, 0);     ///< estimated trajectory (orange)
-inline const mrpt::img::TColor kTruth(30, 110, 230);       ///< ground truth (blue)
-inline const mrpt::img::TColor kTruth3d(70, 160, 255);     ///< ground truth on the dark scene
-inline const mrpt::img::TColor kError(200, 30, 60);        ///< error plot (crimson)
-inline const mrpt::img::TColor kPanelBg(28, 30, 38);       ///< status panel background
+inline const mrpt::img::TColor kEstimate(255, 120, 0);  ///< estimated trajectory (orange)
+inline const mrpt::img::TColor kTruth(30, 110, 230);    ///< ground truth (blue)
+inline const mrpt::img::TColor kTruth3d(70, 160, 255);  ///< ground truth on the dark scene
+inline const mrpt::img::TColor kError(200, 30, 60);     ///< error plot (crimson)
+inline const mrpt::img::TColor kPanelBg(28, 30, 38);    ///< status panel background
 inline const mrpt::img::TColor kPanelText(225, 228, 235);
 inline const mrpt::img::TColor kPanelDim(140, 146, 160);
 inline const mrpt::img::TColor kGood(90, 210, 110);
