@@ -1,8 +1,18 @@
-# evp_camera: image sources (dataset folders, video, V4L2, network streams) and the image
-# pipeline (resize, colour, JPEG, pacing). No LCM: evp-slam-run and tests use it directly.
+# evp_camera: image sources (dataset folders, video, V4L2, network streams, and with
+# modules/render the simulator's renderer) and the image pipeline (resize, colour, JPEG,
+# pacing). No LCM: evp-slam-run and tests use it directly.
+set(CAMERA_SOURCES src/dataset_source.cc src/capture_source.cc src/source_factory.cc src/pipeline.cc)
+if(TARGET evp_render_flight)
+  list(APPEND CAMERA_SOURCES src/sim_source.cc)
+endif()
 evp_add_library(evp_camera
-  SOURCES src/dataset_source.cc src/capture_source.cc src/source_factory.cc src/pipeline.cc
+  SOURCES ${CAMERA_SOURCES}
   LINKS evp_common opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+if(TARGET evp_render_flight)
+  # "sim" source: scenario files (LoadScenario) rendered with evp_render.
+  target_link_libraries(evp_camera PUBLIC evp_render_flight)
+  target_compile_definitions(evp_camera PRIVATE EVP_CAMERA_HAS_SIM)
+endif()
 
 # evp_camera_node: the camera on the bus (IMAGE out, MISSION_CMD in, STATUS).
 evp_add_library(evp_camera_node
@@ -10,8 +20,3 @@ evp_add_library(evp_camera_node
   LINKS evp_camera evp_transport)
 
 evp_add_app(evp-camera SOURCES apps/evp_camera_main.cc LINKS evp_camera_node)
-
-# evp_camera_sim: the simulated camera, rendering the ground from the simulator's true poses.
-if(TARGET evp_render)
-  evp_add_library(evp_camera_sim SOURCES src/sim_source.cc LINKS evp_camera evp_render)
-endif()

@@ -167,7 +167,6 @@ TEST(Sources, OpenErrorsAreSourceErrorsNamingThePath) {
   test::WriteText(dir / "fake.mp4", "not a video");
   expect_error(dir / "fake.mp4", "auto", "cannot open video file");
   expect_error(dir.path(), "url", "not a stream URL");
-  expect_error("", "sim", "not available");
 }
 
 TEST(Sources, BadOptionsAreConfigErrors) {
@@ -213,6 +212,44 @@ TEST(Sources, ListDatasetForOfflineTools) {
   EXPECT_TRUE(std::filesystem::exists(entries[2].path));
   EXPECT_GT(entries[1].utime, entries[0].utime);
 }
+
+}  // namespace
+}  // namespace evp::camera
+
+namespace evp::camera {
+namespace {
+
+#ifdef EVP_CAMERA_HAS_SIM
+TEST(Sources, SimRendersTheScenarioFlight) {
+  test::TempDir dir;
+  test::WriteText(dir / "s.yaml",
+                  "name: tiny\n"
+                  "ground: {image_path: \"\", procedural: {size_px: 512, seed: 3}}\n"
+                  "render: {camera: {width: 160, height: 96, fx: 105, fy: 105, cx: 79.5, cy: 47.5}}\n"
+                  "trajectory: {type: circle, altitude_m: 5, speed_m_s: 2, circle: {radius_m: 5, laps: 1}}\n"
+                  "capture: {fps: 10, duration_s: 0.5, exposure_s: 0}\n");
+  SourceOptions o;
+  o.type = "sim";
+  o.path = dir / "s.yaml";
+  auto s = OpenImageSource(o);
+  EXPECT_EQ(s->Size(), 6);
+  EXPECT_NEAR(s->NominalFps(), 10.0, 1e-9);
+  const Pulled p = PullAll(s.get());
+  EXPECT_EQ(p.last, SourceStatus::kEnd);
+  ASSERT_EQ(p.frames.size(), 6u);
+  for (std::size_t i = 0; i < p.frames.size(); ++i) {
+    EXPECT_EQ(p.frames[i].image.cols, 160);
+    EXPECT_EQ(p.frames[i].image.rows, 96);
+    EXPECT_EQ(p.frames[i].utime, static_cast<int64_t>(i) * 100000);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(p.frames[i].image, mean, stddev);
+    EXPECT_GT(stddev[0], 5.0) << "textured ground expected";
+  }
+  EXPECT_GT(cv::norm(p.frames[0].image, p.frames[5].image, cv::NORM_L1), 0.0);  // the camera moves
+  o.path = dir / "missing.yaml";
+  EXPECT_THROW(OpenImageSource(o), SourceError);
+}
+#endif
 
 }  // namespace
 }  // namespace evp::camera

@@ -1,136 +1,96 @@
-#include "evp/camera/sim_source.h"
+// "sim" source: renders a scenario's scripted flight with evp_render.
+#include "sim_source.h"
 
-#include <algorithm>
 #include <cmath>
+
+#include "dataset_source.h"
+#include "evp/render/flight_path.h"
+#include "evp/render/renderer.h"
+#include "render_flight.h"
 
 namespace evp::camera {
 
-bool PoseFeed::Push(int64_t utime, const Eigen::Isometry3d& world_from_camera) {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_ || (!samples_.empty() && utime <= samples_.back().utime)) return false;
-    samples_.push_back({utime, world_from_camera});
-    while (samples_.size() > history_) samples_.pop_front();
+namespace {
+
+class SimSource : public ImageSource {
+ public:
+  SimSource(const SourceOptions& options, render::Scenario scenario)
+      : path_(options.path),
+        loop_(options.loop),
+        scenario_(std::move(scenario)),
+        renderer_(render::GroundTexture::Load(scenario_.ground), scenario_.render),
+        flight_(scenario_.trajectory),
+        body_from_camera_(render::DownwardBodyFromCamera()) {
+    fps_ = scenario_.capture.fps;
+    double duration = flight_.duration_s();
+    if (scenario_.capture.duration_s > 0) duration = std::min(duration, scenario_.capture.duration_s);
+    frames_ = static_cast<int64_t>(std::floor(duration * fps_)) + 1;
   }
-  cv_.notify_all();
-  return true;
-}
 
-void PoseFeed::Close() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    closed_ = true;
-  }
-  cv_.notify_all();
-}
-
-bool PoseFeed::WaitFor(int64_t utime, std::chrono::milliseconds timeout) const {
-  std::unique_lock<std::mutex> lock(mutex_);
-  cv_.wait_for(lock, timeout,
-               [&] { return closed_ || (!samples_.empty() && samples_.back().utime >= utime); });
-  return !closed_ && !samples_.empty() && samples_.back().utime >= utime;
-}
-
-bool PoseFeed::WaitAny(std::chrono::milliseconds timeout) const {
-  std::unique_lock<std::mutex> lock(mutex_);
-  cv_.wait_for(lock, timeout, [&] { return closed_ || !samples_.empty(); });
-  return !closed_ && !samples_.empty();
-}
-
-std::optional<Eigen::Isometry3d> PoseFeed::At(int64_t utime) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (samples_.empty()) return std::nullopt;
-  if (utime <= samples_.front().utime) return samples_.front().pose;
-  if (utime >= samples_.back().utime) return samples_.back().pose;
-  auto after = samples_.begin();
-  while (after->utime < utime) ++after;
-  const auto before = std::prev(after);
-  const double a = static_cast<double>(utime - before->utime) /
-                   static_cast<double>(after->utime - before->utime);
-  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
-  out.translation() = (1.0 - a) * before->pose.translation() + a * after->pose.translation();
-  const Eigen::Quaterniond q0(before->pose.rotation()), q1(after->pose.rotation());
-  out.linear() = q0.slerp(a, q1).normalized().toRotationMatrix();
-  return out;
-}
-
-bool PoseFeed::closed() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return closed_;
-}
-
-int64_t PoseFeed::newest() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return samples_.empty() ? INT64_MIN : samples_.back().utime;
-}
-
-void SimSourceOptions::Check() const {
-  ground.Check();
-  render.Check();
-  EVP_CONFIG_CHECK(fps > 0 && fps <= 1000, "sim.fps must be in (0, 1000]");
-  EVP_CONFIG_CHECK(exposure_s >= 0 && exposure_s < 1.0 / fps, "sim.exposure_s must be in [0, 1/fps)");
-  EVP_CONFIG_CHECK(gain_walk_sigma >= 0, "sim.gain_walk_sigma must be >= 0");
-  EVP_CONFIG_CHECK(gain_min > 0 && gain_min <= 1 && gain_max >= 1, "sim gain bounds must bracket 1");
-  EVP_CONFIG_CHECK(wait_timeout_s > 0, "sim.wait_timeout_s must be > 0");
-}
-
-SimSource::SimSource(const SimSourceOptions& options, std::shared_ptr<PoseFeed> feed)
-    : options_(options),
-      feed_(std::move(feed)),
-      period_us_(static_cast<int64_t>(std::llround(1e6 / options.fps))),
-      half_exposure_us_(static_cast<int64_t>(std::llround(0.5e6 * options.exposure_s))),
-      rng_(options.render.seed) {
-  options_.Check();
-  renderer_ = std::make_unique<render::Renderer>(render::GroundTexture::Load(options_.ground),
-                                                 options_.render);
-}
-
-SourceStatus SimSource::Next(SourceFrame* frame, std::string* error) {
-  const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(options_.wait_timeout_s * 1e3));
-  if (!next_capture_us_) {
-    if (!feed_->WaitAny(timeout)) {
-      if (feed_->closed()) return SourceStatus::kEnd;
-      *error = "no ground truth from the simulator yet";
+  SourceStatus Next(SourceFrame* frame, std::string* error) override {
+    if (next_ >= frames_) {
+      if (!loop_) return SourceStatus::kEnd;
+      next_ = 0;
+      ++loops_;
+    }
+    const int64_t i = next_++;
+    const double t = static_cast<double>(i) / fps_;
+    render::RenderRequest req;
+    req.world_from_camera = flight_.At(t).world_from_body * body_from_camera_;
+    const double exposure = scenario_.capture.exposure_s;
+    if (exposure > 0) {
+      req.has_exposure = true;
+      req.world_from_camera_open = flight_.At(std::max(0.0, t - exposure / 2)).world_from_body * body_from_camera_;
+      req.world_from_camera_close = flight_.At(t + exposure / 2).world_from_body * body_from_camera_;
+    }
+    req.frame_index = static_cast<uint64_t>(loops_ * frames_ + i);
+    try {
+      frame->image = renderer_.Render(req);
+    } catch (const std::exception& e) {
+      *error = std::string("render failed: ") + e.what();
       return SourceStatus::kSkip;
     }
-    // First capture on the frame grid at or after the first pose (plus half an exposure).
-    const int64_t first = feed_->newest() + half_exposure_us_;
-    next_capture_us_ = (first + period_us_ - 1) / period_us_ * period_us_;
+    if (!To8Bit(&frame->image)) {
+      *error = "renderer gave an unsupported pixel layout";
+      return SourceStatus::kSkip;
+    }
+    const double span_s = static_cast<double>(frames_) / fps_;
+    frame->utime = SecondsToUsRounded(scenario_.capture.start_time_s + t + static_cast<double>(loops_) * span_s);
+    frame->index = i;
+    frame->name = scenario_.name + "#" + std::to_string(i);
+    return SourceStatus::kOk;
   }
-  if (!feed_->WaitFor(*next_capture_us_ + half_exposure_us_, timeout)) {
-    if (feed_->closed()) return SourceStatus::kEnd;
-    *error = "simulator stalled: no ground truth at the capture time";
-    return SourceStatus::kSkip;
-  }
-  // Behind? Skip to the newest capture whose exposure has ended.
-  const int64_t newest = feed_->newest();
-  const int64_t latest = (newest - half_exposure_us_) / period_us_ * period_us_;
-  if (latest > *next_capture_us_) *next_capture_us_ = latest;
 
-  const int64_t t = *next_capture_us_;
-  render::RenderRequest req;
-  req.world_from_camera = *feed_->At(t);
-  if (half_exposure_us_ > 0) {
-    req.has_exposure = true;
-    req.world_from_camera_open = *feed_->At(t - half_exposure_us_);
-    req.world_from_camera_close = *feed_->At(t + half_exposure_us_);
+  std::string Describe() const override {
+    return "sim scenario " + scenario_.name + " (" + path_ + ", " + std::to_string(frames_) +
+           " frames at " + std::to_string(fps_) + " Hz" + (loop_ ? ", looping)" : ")");
   }
-  std::normal_distribution<double> walk(0.0, options_.gain_walk_sigma);
-  gain_ = std::clamp(gain_ * (1.0 + walk(rng_)), options_.gain_min, options_.gain_max);
-  req.gain = gain_;
-  req.frame_index = static_cast<uint64_t>(index_);
-  frame->image = renderer_->Render(req);
-  frame->utime = t;
-  frame->index = index_++;
-  frame->name = "sim@" + std::to_string(t);
-  *next_capture_us_ += period_us_;
-  return SourceStatus::kOk;
-}
+  double NominalFps() const override { return fps_; }
+  int64_t Size() const override { return frames_; }
 
-std::string SimSource::Describe() const {
-  return "simulated camera " + std::to_string(options_.render.camera.width) + "x" +
-         std::to_string(options_.render.camera.height) + " at " + std::to_string(options_.fps) +
-         " Hz over " + renderer_->ground().description();
+ private:
+  std::string path_;
+  bool loop_;
+  render::Scenario scenario_;
+  render::Renderer renderer_;
+  render::FlightPath flight_;
+  Eigen::Isometry3d body_from_camera_;
+  double fps_ = 30.0;
+  int64_t frames_ = 0;
+  int64_t next_ = 0;
+  int64_t loops_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<ImageSource> OpenSimSource(const SourceOptions& options) {
+  try {
+    return std::make_unique<SimSource>(options, render::LoadScenario(options.path));
+  } catch (const SourceError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw SourceError("cannot open sim scenario " + options.path + ": " + e.what());
+  }
 }
 
 }  // namespace evp::camera

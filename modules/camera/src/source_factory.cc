@@ -3,6 +3,9 @@
 
 #include "capture_source.h"
 #include "dataset_source.h"
+#ifdef EVP_CAMERA_HAS_SIM
+#include "sim_source.h"
+#endif
 #include "evp/camera/sources.h"
 
 namespace evp::camera {
@@ -29,7 +32,7 @@ void SourceOptions::Check() const {
   for (const char* t : kTypes) known = known || type == t;
   EVP_CONFIG_CHECK(known, "source.type '" + type +
                               "' is not one of auto|folder|kitti|tum|euroc|video|v4l2|url|sim");
-  EVP_CONFIG_CHECK(type == "sim" || !path.empty(), "source.path is empty");
+  EVP_CONFIG_CHECK(!path.empty(), "source.path is empty");
   EVP_CONFIG_CHECK(folder_fps > 0, "source.folder_fps must be > 0");
   EVP_CONFIG_CHECK(device_width >= 0 && device_height >= 0 && device_fps >= 0,
                    "source.device_width/height/fps must be >= 0");
@@ -50,6 +53,9 @@ std::unique_ptr<ImageSource> OpenImageSource(const SourceOptions& options) {
       type = "v4l2";
     } else if (fs::is_directory(path, ec)) {
       type = DetectFolderLayout(path);
+    } else if (fs::exists(path, ec) &&
+               (fs::path(path).extension() == ".yaml" || fs::path(path).extension() == ".yml")) {
+      type = "sim";  // a scenario file
     } else if (fs::exists(path, ec)) {
       type = "video";
     } else {
@@ -66,8 +72,11 @@ std::unique_ptr<ImageSource> OpenImageSource(const SourceOptions& options) {
     if (!HasScheme(path)) throw SourceError("not a stream URL (http://, rtsp://, ...): " + path);
     return std::make_unique<CaptureSource>(CaptureSource::Kind::kStream, options);
   }
-  // "sim": the simulator's renderer (modules/render) plugs in here once it exists.
-  throw SourceError("source type 'sim' is not available in this build (no renderer source yet)");
+#ifdef EVP_CAMERA_HAS_SIM
+  return OpenSimSource(options);  // "sim": a scenario rendered by evp_render
+#else
+  throw SourceError("source type 'sim' is not available in this build (built without modules/render)");
+#endif
 }
 
 }  // namespace evp::camera

@@ -26,7 +26,8 @@
 /// Other types: "video" (a file cv::VideoCapture/FFmpeg reads; utime from the stream position),
 /// "v4l2" (a device path /dev/videoN or an index; utime = wall time at capture), "url" (http://,
 /// https://, rtsp://: MJPEG or H.264 streams such as smartphone camera apps serve; wall time),
-/// "sim" (reserved for the simulator's renderer; not available yet).
+/// "sim" (`path` = an evp-render-flight scenario file: its scripted flight rendered by evp_render
+/// at the scenario's capture fps, utime = flight time; only in builds with modules/render).
 
 #include <memory>
 #include <string>
@@ -41,7 +42,7 @@ namespace evp::camera {
 struct SourceOptions {
   /// auto | folder | kitti | tum | euroc | video | v4l2 | url | sim. "auto" picks from `path`:
   /// a URL scheme -> url, /dev/video* or a number -> v4l2, a directory -> its layout,
-  /// a file -> video.
+  /// a .yaml/.yml file -> sim (a scenario), another file -> video.
   std::string type = "auto";
   /// Folder, video file, device (/dev/video0 or 0) or URL.
   std::string path = "";
