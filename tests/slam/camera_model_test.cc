@@ -1,9 +1,8 @@
 #include <gtest/gtest.h>
 
-#include <opencv2/calib3d.hpp>
-
 #include <chrono>
 #include <cstdio>
+#include <opencv2/calib3d.hpp>
 #include <random>
 
 #include "evp/common/options.h"
@@ -95,9 +94,10 @@ TEST(PinholeRadtanTest, AnalyticJacobianMatchesNumeric) {
         numeric.col(k) = (up - um) / (2.0 * h);
       }
       const double scale = std::max(1.0, numeric.norm());
-      ASSERT_LT((analytic - numeric).norm() / scale, 1e-6) << "point " << p.transpose()
-                                                           << "\nanalytic\n" << analytic
-                                                           << "\nnumeric\n" << numeric;
+      ASSERT_LT((analytic - numeric).norm() / scale, 1e-6)
+          << "point " << p.transpose() << "\nanalytic\n"
+          << analytic << "\nnumeric\n"
+          << numeric;
     }
   }
 }
@@ -168,7 +168,8 @@ TEST(PinholeRadtanTest, UndistortPointsRoundTripAndAgreesWithOpenCv) {
   const auto t0 = std::chrono::steady_clock::now();
   constexpr int kRuns = 20;
   for (int r = 0; r < kRuns; ++r) cam.UndistortPoints(distorted, &undistorted);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::printf("[timing] UndistortPoints(2000 points): %.3f ms\n", ms / kRuns);
 }
 
@@ -211,8 +212,10 @@ TEST(PinholeRadtanTest, UndistortedBounds) {
   EXPECT_LT(b.min_y, 0.0);
   EXPECT_GT(b.max_y, 480.0);
   std::vector<cv::Point2f> border;
-  for (int x = 0; x <= 752; x += 8) border.push_back(cv::Point2f(x, 0)), border.push_back(cv::Point2f(x, 480));
-  for (int y = 0; y <= 480; y += 8) border.push_back(cv::Point2f(0, y)), border.push_back(cv::Point2f(752, y));
+  for (int x = 0; x <= 752; x += 8)
+    border.push_back(cv::Point2f(x, 0)), border.push_back(cv::Point2f(x, 480));
+  for (int y = 0; y <= 480; y += 8)
+    border.push_back(cv::Point2f(0, y)), border.push_back(cv::Point2f(752, y));
   cam.UndistortPoints(border, &border);
   for (const cv::Point2f& p : border) {
     EXPECT_GE(p.x, b.min_x - 1e-3);
@@ -223,7 +226,8 @@ TEST(PinholeRadtanTest, UndistortedBounds) {
 
   // Pincushion distortion: the side midpoints bound the region, not only the corners.
   const PinholeRadtan pin(640, 480, {400, 400, 320, 240}, {0.15, 0.0, 0.0, 0.0, 0.0});
-  std::vector<cv::Point2f> mid = {{0.0f, 240.0f}, {640.0f, 240.0f}, {320.0f, 0.0f}, {320.0f, 480.0f}};
+  std::vector<cv::Point2f> mid = {
+      {0.0f, 240.0f}, {640.0f, 240.0f}, {320.0f, 0.0f}, {320.0f, 480.0f}};
   pin.UndistortPoints(mid, &mid);
   const ImageBounds pb = pin.undistorted_bounds();
   EXPECT_LE(pb.min_x, mid[0].x + 1e-3);
@@ -262,7 +266,10 @@ TEST(CameraOptionsTest, FactoryAndChecks) {
   expect_invalid([](CameraOptions& o) { o.fy = std::nan(""); });
   expect_invalid([](CameraOptions& o) { o.fps = 0.0; });
   expect_invalid([](CameraOptions& o) { o.colour = "yuv"; });
-  expect_invalid([](CameraOptions& o) { o.k1 = 5.0; o.k2 = -40.0; });  // folds over the image
+  expect_invalid([](CameraOptions& o) {
+    o.k1 = 5.0;
+    o.k2 = -40.0;
+  });  // folds over the image
 }
 
 TEST(CameraOptionsTest, ReadsYamlStrictly) {
@@ -274,7 +281,8 @@ TEST(CameraOptionsTest, ReadsYamlStrictly) {
   EXPECT_EQ(options.width, 1226);
   EXPECT_DOUBLE_EQ(options.cx, 601.8873);
   EXPECT_DOUBLE_EQ(options.k1, 0.0);
-  EXPECT_THROW(ReadOptions(ParseYaml("fx: 700\nfocal: 3\n", "test"), "camera", &options), ConfigError);
+  EXPECT_THROW(ReadOptions(ParseYaml("fx: 700\nfocal: 3\n", "test"), "camera", &options),
+               ConfigError);
   const std::string yaml = OptionsToYaml(options);
   EXPECT_NE(yaml.find("colour: gray"), std::string::npos);
   EXPECT_NE(yaml.find("k3:"), std::string::npos);

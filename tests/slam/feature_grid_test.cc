@@ -1,9 +1,9 @@
+#include "evp/slam/feature/feature_grid.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <random>
-
-#include "evp/slam/feature/feature_grid.h"
 
 namespace evp::slam {
 namespace {

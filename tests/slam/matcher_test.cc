@@ -4,11 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <fstream>
 #include <numeric>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <set>
 #include <sstream>
@@ -154,7 +153,10 @@ TEST(MatchForInitializationTest, FindsShiftedPoints) {
       EXPECT_EQ(prev[i], s.k1[i].pt);  // unmatched: unchanged
       continue;
     }
-    if (m[i] == s.truth[i]) ++correct; else ++wrong;
+    if (m[i] == s.truth[i])
+      ++correct;
+    else
+      ++wrong;
     EXPECT_EQ(prev[i], s.k2[m[i]].pt);  // matched: moved to the match
   }
   EXPECT_EQ(n, correct + wrong);
@@ -173,8 +175,8 @@ TEST(MatchForInitializationTest, RespectsWindowLevelAndRotation) {
   std::vector<cv::Point2f> prev(s.k1.size());
   for (std::size_t i = 0; i < s.k1.size(); ++i) prev[i] = s.k1[i].pt;
   std::vector<int> m;
-  EXPECT_EQ(MatchForInitialization(options, FeatureView(s.k1, s.d1), FeatureView(far, s.d2, &grid_far),
-                                   &prev, &m),
+  EXPECT_EQ(MatchForInitialization(options, FeatureView(s.k1, s.d1),
+                                   FeatureView(far, s.d2, &grid_far), &prev, &m),
             0);
 
   // Only level-0 keypoints take part.
@@ -183,8 +185,8 @@ TEST(MatchForInitializationTest, RespectsWindowLevelAndRotation) {
   FeatureGrid grid(kBounds);
   grid.Assign(s.k2);
   for (std::size_t i = 0; i < s.k1.size(); ++i) prev[i] = s.k1[i].pt;
-  EXPECT_EQ(MatchForInitialization(options, FeatureView(k1_up, s.d1), FeatureView(s.k2, s.d2, &grid),
-                                   &prev, &m),
+  EXPECT_EQ(MatchForInitialization(options, FeatureView(k1_up, s.d1),
+                                   FeatureView(s.k2, s.d2, &grid), &prev, &m),
             0);
 
   // A quarter of the matches with keypoint rotations spread over 40..320 deg (no bin reaches
@@ -194,7 +196,8 @@ TEST(MatchForInitializationTest, RespectsWindowLevelAndRotation) {
     kp.angle = std::fmod(kp.angle + 40.0f + static_cast<float>((i * 7) % 280), 360.0f);
   }
   for (std::size_t i = 0; i < s.k1.size(); ++i) prev[i] = s.k1[i].pt;
-  MatchForInitialization(options, FeatureView(s.k1, s.d1), FeatureView(s.k2, s.d2, &grid), &prev, &m);
+  MatchForInitialization(options, FeatureView(s.k1, s.d1), FeatureView(s.k2, s.d2, &grid), &prev,
+                         &m);
   int rotated_kept = 0, straight_kept = 0;
   for (std::size_t i = 0; i < s.k1.size(); ++i) {
     if (m[i] < 0) continue;
@@ -204,7 +207,8 @@ TEST(MatchForInitializationTest, RespectsWindowLevelAndRotation) {
   EXPECT_GT(straight_kept, 0.9 * 300);
   options.init_check_orientation = false;
   for (std::size_t i = 0; i < s.k1.size(); ++i) prev[i] = s.k1[i].pt;
-  MatchForInitialization(options, FeatureView(s.k1, s.d1), FeatureView(s.k2, s.d2, &grid), &prev, &m);
+  MatchForInitialization(options, FeatureView(s.k1, s.d1), FeatureView(s.k2, s.d2, &grid), &prev,
+                         &m);
   rotated_kept = 0;
   for (std::size_t i = 0; i < s.k1.size(); i += 4) rotated_kept += m[i] >= 0;
   EXPECT_GT(rotated_kept, 90);
@@ -222,13 +226,13 @@ TEST(MatchForInitializationTest, RatioTestRejectsAmbiguousMatches) {
   grid.Assign(k2);
   std::vector<cv::Point2f> prev = {k1[0].pt};
   std::vector<int> m;
-  EXPECT_EQ(MatchForInitialization(MatcherOptions{}, FeatureView(k1, d1), FeatureView(k2, d2, &grid),
-                                   &prev, &m),
+  EXPECT_EQ(MatchForInitialization(MatcherOptions{}, FeatureView(k1, d1),
+                                   FeatureView(k2, d2, &grid), &prev, &m),
             0);
   // A clearly better one passes.
   cv::vconcat(Noisy(d1, 0, 6, rng), Noisy(d1, 0, 40, rng), d2);
-  EXPECT_EQ(MatchForInitialization(MatcherOptions{}, FeatureView(k1, d1), FeatureView(k2, d2, &grid),
-                                   &prev, &m),
+  EXPECT_EQ(MatchForInitialization(MatcherOptions{}, FeatureView(k1, d1),
+                                   FeatureView(k2, d2, &grid), &prev, &m),
             1);
   EXPECT_EQ(m[0], 0);
 }
@@ -248,8 +252,8 @@ TEST(MatchForInitializationTest, TranslatedTextureImage) {
   std::vector<cv::Point2f> prev(k1.size());
   for (std::size_t i = 0; i < k1.size(); ++i) prev[i] = k1[i].pt;
   std::vector<int> m;
-  const int n = MatchForInitialization(MatcherOptions{}, FeatureView(k1, d1), FeatureView(k2, d2, &grid),
-                                       &prev, &m);
+  const int n = MatchForInitialization(MatcherOptions{}, FeatureView(k1, d1),
+                                       FeatureView(k2, d2, &grid), &prev, &m);
   int correct = 0;
   for (std::size_t i = 0; i < k1.size(); ++i) {
     if (m[i] >= 0 && cv::norm(k2[m[i]].pt - (k1[i].pt + cv::Point2f(9.0f, -6.0f))) < 1.5) ++correct;
@@ -350,11 +354,17 @@ TEST(SearchByProjectionTest, LevelRangeRadiusRatioAndUniqueness) {
   };
   // Predicted level 3 searches levels 2..3: a keypoint at level 4 is not found.
   cv::Mat one = Noisy(d, 0, 5, rng);
-  EXPECT_EQ(search({Kp(100, 100, 4, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 3, 1.0f)}, d), 0);
-  EXPECT_EQ(search({Kp(100, 100, 2, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 3, 1.0f)}, d), 1);
+  EXPECT_EQ(search({Kp(100, 100, 4, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 3, 1.0f)}, d),
+            0);
+  EXPECT_EQ(search({Kp(100, 100, 2, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 3, 1.0f)}, d),
+            1);
   // Frontal view (radius 2.5 px at level 0) vs oblique view (4 px).
-  EXPECT_EQ(search({Kp(103.2f, 100, 0, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 0, 1.0f)}, d), 0);
-  EXPECT_EQ(search({Kp(103.2f, 100, 0, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 0, 0.5f)}, d), 1);
+  EXPECT_EQ(
+      search({Kp(103.2f, 100, 0, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 0, 1.0f)}, d),
+      0);
+  EXPECT_EQ(
+      search({Kp(103.2f, 100, 0, 0)}, one, {MakeLocalMapQuery(o, scales, 100, 100, 0, 0.5f)}, d),
+      1);
   // Two close candidates on the same level: the ratio test rejects; on different levels it
   // does not apply.
   cv::Mat two;
@@ -391,12 +401,14 @@ TEST(SearchByProjectionFromLastFrameTest, RotationConsistency) {
   std::vector<ProjectionQuery> qs;
   for (std::size_t q = 0; q < s.truth.size(); ++q) {
     const cv::KeyPoint& kp = s.kps[s.truth[q]];
-    const float ref =
-        q % 5 == 0 ? std::fmod(kp.angle + 40.0f + static_cast<float>((q * 13) % 280), 360.0f) : kp.angle;
+    const float ref = q % 5 == 0
+                          ? std::fmod(kp.angle + 40.0f + static_cast<float>((q * 13) % 280), 360.0f)
+                          : kp.angle;
     qs.push_back(MakeLastFrameQuery(o, scales, kp.pt.x + 3.0f, kp.pt.y - 2.0f, kp.octave, ref));
   }
   std::vector<int> m;
-  SearchByProjectionFromLastFrame(o, qs, s.query_desc, FeatureView(s.kps, s.desc, &s.grid), nullptr, &m);
+  SearchByProjectionFromLastFrame(o, qs, s.query_desc, FeatureView(s.kps, s.desc, &s.grid), nullptr,
+                                  &m);
   int consistent = 0, rotated = 0, wrong = 0;
   for (std::size_t q = 0; q < m.size(); ++q) {
     if (m[q] < 0) continue;
@@ -407,7 +419,8 @@ TEST(SearchByProjectionFromLastFrameTest, RotationConsistency) {
   EXPECT_EQ(rotated, 0);
   EXPECT_GT(consistent, 0.95 * 400);
   o.last_frame_check_orientation = false;
-  SearchByProjectionFromLastFrame(o, qs, s.query_desc, FeatureView(s.kps, s.desc, &s.grid), nullptr, &m);
+  SearchByProjectionFromLastFrame(o, qs, s.query_desc, FeatureView(s.kps, s.desc, &s.grid), nullptr,
+                                  &m);
   rotated = 0;
   for (std::size_t q = 0; q < m.size(); q += 5) rotated += m[q] >= 0;
   EXPECT_GT(rotated, 90);
@@ -428,14 +441,18 @@ TEST(SearchForFuseTest, ReprojectionGateAndSharedTargets) {
   cv::Mat qd;
   cv::vconcat(d, d, qd);
   std::vector<int> m;
-  EXPECT_EQ(SearchForFuse(o, scales, {MakeFuseQuery(o, scales, 200, 100, 2), MakeFuseQuery(o, scales, 300, 100, 2)},
-                          qd, FeatureView(kps, kd, &grid), &m),
-            1);
+  EXPECT_EQ(
+      SearchForFuse(o, scales,
+                    {MakeFuseQuery(o, scales, 200, 100, 2), MakeFuseQuery(o, scales, 300, 100, 2)},
+                    qd, FeatureView(kps, kd, &grid), &m),
+      1);
   EXPECT_EQ(m, (std::vector<int>{0, -1}));
   // Two queries on the same keypoint both report it (the caller fuses the points).
-  EXPECT_EQ(SearchForFuse(o, scales, {MakeFuseQuery(o, scales, 203, 100, 2), MakeFuseQuery(o, scales, 204, 100, 2)},
-                          qd, FeatureView(kps, kd, &grid), &m),
-            2);
+  EXPECT_EQ(
+      SearchForFuse(o, scales,
+                    {MakeFuseQuery(o, scales, 203, 100, 2), MakeFuseQuery(o, scales, 204, 100, 2)},
+                    qd, FeatureView(kps, kd, &grid), &m),
+      2);
   EXPECT_EQ(m, (std::vector<int>{0, 0}));
   // th_low applies.
   const cv::Mat far = Noisy(d, 0, 60, rng);
@@ -500,7 +517,8 @@ TEST(TriangulationMatcherTest, FundamentalFromPoses) {
   const TwoViewScene s = MakeTwoViewScene({1.0, 0.1, 0.2}, 72);
   const Eigen::Matrix3d f = FundamentalFromPoses(s.r1, s.t1, s.r2, s.t2, s.k, s.k);
   for (const auto& [i1, i2] : s.truth) {
-    const Eigen::Vector3d x1(s.k1[i1].pt.x, s.k1[i1].pt.y, 1.0), x2(s.k2[i2].pt.x, s.k2[i2].pt.y, 1.0);
+    const Eigen::Vector3d x1(s.k1[i1].pt.x, s.k1[i1].pt.y, 1.0),
+        x2(s.k2[i2].pt.x, s.k2[i2].pt.y, 1.0);
     const Eigen::Vector3d line = f.transpose() * x1;  // in image 2
     const double dist = std::abs(line.dot(x2)) / line.head<2>().norm();
     EXPECT_LT(dist, 3.0);  // 0.4 px noise in each image
@@ -515,8 +533,8 @@ TEST(TriangulationMatcherTest, FindsEpipolarConsistentPairs) {
   MatcherOptions o;
   o.th_low = 60;  // the synthetic noise is 14 bits: keep th_low well above it
   std::vector<std::pair<int, int>> m;
-  const int n = SearchForTriangulation(o, scales, FeatureView(s.k1, s.d1), {}, FeatureView(s.k2, s.d2),
-                                       {}, f, &m);
+  const int n = SearchForTriangulation(o, scales, FeatureView(s.k1, s.d1), {},
+                                       FeatureView(s.k2, s.d2), {}, f, &m);
   std::set<std::pair<int, int>> truth(s.truth.begin(), s.truth.end());
   int correct = 0;
   for (const auto& p : m) correct += truth.count(p) > 0;
@@ -529,7 +547,8 @@ TEST(TriangulationMatcherTest, FindsEpipolarConsistentPairs) {
   std::vector<bool> a1(s.k1.size(), true), a2(s.k2.size(), true);
   for (std::size_t i = 0; i < s.truth.size(); i += 3) a1[s.truth[i].first] = false;
   for (std::size_t i = 1; i < s.truth.size(); i += 3) a2[s.truth[i].second] = false;
-  SearchForTriangulation(o, scales, FeatureView(s.k1, s.d1), a1, FeatureView(s.k2, s.d2), a2, f, &m);
+  SearchForTriangulation(o, scales, FeatureView(s.k1, s.d1), a1, FeatureView(s.k2, s.d2), a2, f,
+                         &m);
   for (const auto& [i1, i2] : m) {
     EXPECT_TRUE(a1[i1]);
     EXPECT_TRUE(a2[i2]);
@@ -538,8 +557,10 @@ TEST(TriangulationMatcherTest, FindsEpipolarConsistentPairs) {
   EXPECT_GT(m.size(), 0.3 * s.truth.size());
 
   // A wrong geometry (keyframe 2 moved sideways by much more) loses nearly every match.
-  const Eigen::Matrix3d wrong = FundamentalFromPoses(s.r1, s.t1, s.r2, s.t2 + Eigen::Vector3d(0, 1.5, 0), s.k, s.k);
-  SearchForTriangulation(o, scales, FeatureView(s.k1, s.d1), {}, FeatureView(s.k2, s.d2), {}, wrong, &m);
+  const Eigen::Matrix3d wrong =
+      FundamentalFromPoses(s.r1, s.t1, s.r2, s.t2 + Eigen::Vector3d(0, 1.5, 0), s.k, s.k);
+  SearchForTriangulation(o, scales, FeatureView(s.k1, s.d1), {}, FeatureView(s.k2, s.d2), {}, wrong,
+                         &m);
   EXPECT_LT(m.size(), 0.2 * s.truth.size());
 }
 
@@ -549,7 +570,8 @@ TEST(TriangulationMatcherTest, RejectsMatchesNearTheEpipole) {
   Eigen::Matrix3d k;
   k << 500, 0, 320, 0, 500, 240, 0, 0, 1;
   const Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
-  const Eigen::Matrix3d f = FundamentalFromPoses(r, Eigen::Vector3d::Zero(), r, Eigen::Vector3d(0, 0, -1), k, k);
+  const Eigen::Matrix3d f =
+      FundamentalFromPoses(r, Eigen::Vector3d::Zero(), r, Eigen::Vector3d(0, 0, -1), k, k);
   std::mt19937 rng(74);
   const cv::Mat d = RandomDescriptors(1, rng);
   MatcherOptions o;
@@ -562,7 +584,6 @@ TEST(TriangulationMatcherTest, RejectsMatchesNearTheEpipole) {
   EXPECT_EQ(run(324.0f, 325.0f), 0);  // 5 px from the epipole (< 10 px)
   EXPECT_EQ(run(380.0f, 400.0f), 1);  // 80 px away
 }
-
 
 // KITTI 07 ground-truth pose of `frame` as cam_from_world (the file stores world_from_cam).
 bool KittiCamFromWorld(int frame, Eigen::Matrix3d* r, Eigen::Vector3d* t) {
@@ -588,7 +609,8 @@ TEST(TriangulationMatcherTest, KittiFramesWithGroundTruthGeometry) {
   const cv::Mat b = testing::LoadSharedGray("kitti07/image_0/000010.png");
   Eigen::Matrix3d r1, r2;
   Eigen::Vector3d t1, t2;
-  if (a.empty() || b.empty() || !KittiCamFromWorld(0, &r1, &t1) || !KittiCamFromWorld(10, &r2, &t2)) {
+  if (a.empty() || b.empty() || !KittiCamFromWorld(0, &r1, &t1) ||
+      !KittiCamFromWorld(10, &r2, &t2)) {
     GTEST_SKIP() << "kitti07 not found under $EVP_SHARED_DATA";
   }
   Eigen::Matrix3d k;
@@ -617,12 +639,14 @@ TEST(TriangulationMatcherTest, KittiFramesWithGroundTruthGeometry) {
     ++both;
     agree += bf[i1] == i2;
   }
-  std::printf("kitti 0-10: %d triangulation matches, %d also brute-force matched, %d agree\n", n, both, agree);
+  std::printf("kitti 0-10: %d triangulation matches, %d also brute-force matched, %d agree\n", n,
+              both, agree);
   EXPECT_GT(n, 300);
   EXPECT_GT(agree, 0.95 * both);
   // A wrong geometry (keyframe 2 rotated by a further 3 degrees about its vertical axis)
   // finds far fewer.
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::Matrix3d wrong = FundamentalFromPoses(r1, t1, turn * r2, turn * t2, k, k);
   const int n_wrong = SearchForTriangulation(mo, orb.scale_levels(), FeatureView(k1, d1), {},
                                              FeatureView(k2, d2), {}, wrong, &m);
@@ -650,21 +674,28 @@ TEST(MatchBruteForceTest, NoisyPermutedCopies) {
   }
   std::vector<cv::KeyPoint> none;
   std::vector<int> m;
-  EXPECT_EQ(MatchBruteForce(MatcherOptions{}, FeatureView(none, q), {}, FeatureView(none, train), &m), n);
+  EXPECT_EQ(
+      MatchBruteForce(MatcherOptions{}, FeatureView(none, q), {}, FeatureView(none, train), &m), n);
   EXPECT_EQ(m, truth);
   std::vector<bool> mask(n, true);
   for (int i = 0; i < n; i += 2) mask[i] = false;
-  EXPECT_EQ(MatchBruteForce(MatcherOptions{}, FeatureView(none, q), mask, FeatureView(none, train), &m), n / 2);
+  EXPECT_EQ(
+      MatchBruteForce(MatcherOptions{}, FeatureView(none, q), mask, FeatureView(none, train), &m),
+      n / 2);
   for (int i = 0; i < n; ++i) EXPECT_EQ(m[i], i % 2 == 0 ? -1 : truth[i]);
 
   // Ambiguity: a second, equally close copy defeats the ratio test.
   cv::Mat twin;
   cv::vconcat(Noisy(q, 0, 8, rng), Noisy(q, 0, 9, rng), twin);
-  EXPECT_EQ(MatchBruteForce(MatcherOptions{}, FeatureView(none, q.row(0)), {}, FeatureView(none, twin), &m), 0);
+  EXPECT_EQ(MatchBruteForce(MatcherOptions{}, FeatureView(none, q.row(0)), {},
+                            FeatureView(none, twin), &m),
+            0);
   // Two identical queries: one train row is used once.
   cv::Mat dup;
   cv::vconcat(q.row(1), q.row(1), dup);
-  EXPECT_EQ(MatchBruteForce(MatcherOptions{}, FeatureView(none, dup), {}, FeatureView(none, train), &m), 1);
+  EXPECT_EQ(
+      MatchBruteForce(MatcherOptions{}, FeatureView(none, dup), {}, FeatureView(none, train), &m),
+      1);
 }
 
 TEST(MatcherOptionsTest, ChecksAndYaml) {
@@ -704,13 +735,19 @@ TEST(MatcherDeathTest, MisuseAborts) {
   grid.Assign(kps);
   std::vector<int> m;
   const std::vector<ProjectionQuery> q(1);
-  EXPECT_DEATH(SearchByProjection(MatcherOptions{}, q, floats, FeatureView(kps, good, &grid), nullptr, &m), "");
-  EXPECT_DEATH(SearchByProjection(MatcherOptions{}, q, good, FeatureView(kps, good, nullptr), nullptr, &m), "");
+  EXPECT_DEATH(
+      SearchByProjection(MatcherOptions{}, q, floats, FeatureView(kps, good, &grid), nullptr, &m),
+      "");
+  EXPECT_DEATH(
+      SearchByProjection(MatcherOptions{}, q, good, FeatureView(kps, good, nullptr), nullptr, &m),
+      "");
   std::vector<cv::Point2f> prev;  // wrong size
-  EXPECT_DEATH(MatchForInitialization(MatcherOptions{}, FeatureView(kps, good), FeatureView(kps, good, &grid),
-                                      &prev, &m),
+  EXPECT_DEATH(MatchForInitialization(MatcherOptions{}, FeatureView(kps, good),
+                                      FeatureView(kps, good, &grid), &prev, &m),
                "");
-  EXPECT_DEATH(MatchBruteForce(MatcherOptions{}, FeatureView(kps, good), {true, false}, FeatureView(kps, good), &m), "");
+  EXPECT_DEATH(MatchBruteForce(MatcherOptions{}, FeatureView(kps, good), {true, false},
+                               FeatureView(kps, good), &m),
+               "");
 }
 
 }  // namespace

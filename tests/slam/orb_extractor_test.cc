@@ -1,11 +1,11 @@
+#include "evp/slam/feature/orb_extractor.h"
+
 #include <gtest/gtest.h>
 
+#include <numeric>
 #include <opencv2/imgproc.hpp>
 
-#include <numeric>
-
 #include "evp/common/options.h"
-#include "evp/slam/feature/orb_extractor.h"
 #include "texture_util.h"
 
 namespace evp::slam {
@@ -79,10 +79,10 @@ TEST(OrbExtractorTest, ScaleTablesAndQuotas) {
 
   const ScaleLevels& s = orb.scale_levels();
   EXPECT_EQ(s.PredictLevel(10.0, 10.0), 0);
-  EXPECT_EQ(s.PredictLevel(10.0 / 1.1, 10.0), 1);   // ratio 1.1 -> ceil(0.52) = 1
-  EXPECT_EQ(s.PredictLevel(10.0 / 1.3, 10.0), 2);   // log(1.3)/log(1.2) = 1.44 -> 2
-  EXPECT_EQ(s.PredictLevel(0.01, 10.0), 7);         // clamped
-  EXPECT_EQ(s.PredictLevel(100.0, 10.0), 0);        // clamped
+  EXPECT_EQ(s.PredictLevel(10.0 / 1.1, 10.0), 1);  // ratio 1.1 -> ceil(0.52) = 1
+  EXPECT_EQ(s.PredictLevel(10.0 / 1.3, 10.0), 2);  // log(1.3)/log(1.2) = 1.44 -> 2
+  EXPECT_EQ(s.PredictLevel(0.01, 10.0), 7);        // clamped
+  EXPECT_EQ(s.PredictLevel(100.0, 10.0), 0);       // clamped
 }
 
 TEST(OrbExtractorTest, CountNearConfiguredOnTexture) {
@@ -118,7 +118,8 @@ TEST(OrbExtractorTest, SpreadsOverTheImage) {
   ASSERT_TRUE(orb.Extract(img, &kps, &desc));
   int cells[4][4] = {};
   for (const auto& kp : kps) {
-    ++cells[std::min(3, static_cast<int>(kp.pt.y / 120))][std::min(3, static_cast<int>(kp.pt.x / 160))];
+    ++cells[std::min(3, static_cast<int>(kp.pt.y / 120))]
+           [std::min(3, static_cast<int>(kp.pt.x / 160))];
   }
   const double mean = kps.size() / 16.0;
   for (int r = 0; r < 4; ++r) {

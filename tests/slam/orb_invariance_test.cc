@@ -3,9 +3,8 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "evp/slam/feature/orb_extractor.h"
 #include "evp/slam/match/brute_force_matcher.h"
@@ -15,9 +14,9 @@ namespace evp::slam {
 namespace {
 
 struct WarpResult {
-  int matches = 0;          // ratio-test matches
-  int correct = 0;          // of which land within tolerance of the warped position
-  int angle_consistent = 0; // of the correct ones, angle change within 10 deg of the rotation
+  int matches = 0;           // ratio-test matches
+  int correct = 0;           // of which land within tolerance of the warped position
+  int angle_consistent = 0;  // of the correct ones, angle change within 10 deg of the rotation
   double mean_angle_error_deg = 0.0;
 };
 
@@ -48,9 +47,10 @@ WarpResult MatchWarped(const cv::Mat& image, double angle_deg, double scale) {
   for (std::size_t i = 0; i < k1.size(); ++i) {
     if (matches[i] < 0) continue;
     const cv::Point2f& p = k1[i].pt;
-    const cv::Point2f expected(
-        static_cast<float>(a.at<double>(0, 0) * p.x + a.at<double>(0, 1) * p.y + a.at<double>(0, 2)),
-        static_cast<float>(a.at<double>(1, 0) * p.x + a.at<double>(1, 1) * p.y + a.at<double>(1, 2)));
+    const cv::Point2f expected(static_cast<float>(a.at<double>(0, 0) * p.x +
+                                                  a.at<double>(0, 1) * p.y + a.at<double>(0, 2)),
+                               static_cast<float>(a.at<double>(1, 0) * p.x +
+                                                  a.at<double>(1, 1) * p.y + a.at<double>(1, 2)));
     const cv::KeyPoint& q = k2[matches[i]];
     const float tolerance = 2.0f * orb.scale_factors()[q.octave] + 1.0f;
     if (cv::norm(q.pt - expected) > tolerance) continue;
@@ -89,8 +89,10 @@ TEST(OrbInvarianceTest, Identity) {
 TEST(OrbInvarianceTest, RotatedThirtyDegreesAndScaled) {
   for (const cv::Mat& image : {TestImage(), testing::MakeTexture(640, 480, 42)}) {
     const WarpResult r = MatchWarped(image, 30.0, 1.2);
-    std::printf("rot 30 scale 1.2: %d matches, %d correct, %d angle-consistent, mean angle error %.2f deg\n",
-                r.matches, r.correct, r.angle_consistent, r.mean_angle_error_deg);
+    std::printf(
+        "rot 30 scale 1.2: %d matches, %d correct, %d angle-consistent, mean angle error %.2f "
+        "deg\n",
+        r.matches, r.correct, r.angle_consistent, r.mean_angle_error_deg);
     EXPECT_GT(r.correct, 200);
     EXPECT_GT(r.correct, 0.8 * r.matches);
     EXPECT_GT(r.angle_consistent, 0.9 * r.correct);
@@ -129,10 +131,12 @@ TEST(OrbInvarianceTest, RotationHistogramKeepsTheTrueRotation) {
   for (std::size_t i = 0; i < k1.size(); ++i) {
     if (matches[i] < 0) continue;
     const cv::Point2f& p = k1[i].pt;
-    const cv::Point2f e(
-        static_cast<float>(a.at<double>(0, 0) * p.x + a.at<double>(0, 1) * p.y + a.at<double>(0, 2)),
-        static_cast<float>(a.at<double>(1, 0) * p.x + a.at<double>(1, 1) * p.y + a.at<double>(1, 2)));
-    if (cv::norm(k2[matches[i]].pt - e) < 2.0f * orb.scale_factors()[k2[matches[i]].octave] + 1.0f) ++correct;
+    const cv::Point2f e(static_cast<float>(a.at<double>(0, 0) * p.x + a.at<double>(0, 1) * p.y +
+                                           a.at<double>(0, 2)),
+                        static_cast<float>(a.at<double>(1, 0) * p.x + a.at<double>(1, 1) * p.y +
+                                           a.at<double>(1, 2)));
+    if (cv::norm(k2[matches[i]].pt - e) < 2.0f * orb.scale_factors()[k2[matches[i]].octave] + 1.0f)
+      ++correct;
   }
   EXPECT_GT(n, 150);
   EXPECT_GT(correct, 0.9 * n);

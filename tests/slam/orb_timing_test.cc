@@ -3,12 +3,11 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "evp/slam/feature/feature_grid.h"
@@ -43,7 +42,8 @@ double TimeMs(F&& f, double* cpu_ms = nullptr) {
     const double c0 = ThreadCpuMs();
     const auto t0 = std::chrono::steady_clock::now();
     f();
-    wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    wall.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     cpu.push_back(ThreadCpuMs() - c0);
   }
   if (cpu_ms) *cpu_ms = MedianMs(cpu);
@@ -69,9 +69,10 @@ void TimeExtraction(const char* what, const cv::Mat& image, int num_features) {
   ASSERT_TRUE(orb.Extract(image, &kps, &desc));  // warm-up
   double cpu = 0.0;
   const double ms = TimeMs([&] { orb.Extract(image, &kps, &desc); }, &cpu);
-  std::printf("[timing] ORB %s %dx%d, %d requested: %zu keypoints, median wall %.2f ms, "
-              "thread CPU %.2f ms over %d runs\n",
-              what, image.cols, image.rows, num_features, kps.size(), ms, cpu, kRuns);
+  std::printf(
+      "[timing] ORB %s %dx%d, %d requested: %zu keypoints, median wall %.2f ms, "
+      "thread CPU %.2f ms over %d runs\n",
+      what, image.cols, image.rows, num_features, kps.size(), ms, cpu, kRuns);
   EXPECT_GT(kps.size(), 0u);
 }
 
@@ -106,33 +107,43 @@ TEST_F(OrbTimingTest, Matching) {
   std::vector<int> matches;
   int n_init = 0, n_bf = 0;
   double init_cpu = 0.0, bf_cpu = 0.0;
-  const double init_ms = TimeMs([&] {
-    std::vector<cv::Point2f> prev(ka.size());
-    for (std::size_t i = 0; i < ka.size(); ++i) prev[i] = ka[i].pt;
-    n_init = MatchForInitialization(mo, FeatureView(ka, da), FeatureView(kb, db, &grid), &prev, &matches);
-  }, &init_cpu);
-  const double bf_ms = TimeMs([&] {
-    n_bf = MatchBruteForce(mo, FeatureView(ka, da), {}, FeatureView(kb, db), &matches);
-  }, &bf_cpu);
+  const double init_ms = TimeMs(
+      [&] {
+        std::vector<cv::Point2f> prev(ka.size());
+        for (std::size_t i = 0; i < ka.size(); ++i) prev[i] = ka[i].pt;
+        n_init = MatchForInitialization(mo, FeatureView(ka, da), FeatureView(kb, db, &grid), &prev,
+                                        &matches);
+      },
+      &init_cpu);
+  const double bf_ms = TimeMs(
+      [&] { n_bf = MatchBruteForce(mo, FeatureView(ka, da), {}, FeatureView(kb, db), &matches); },
+      &bf_cpu);
   // Triangulation search with an approximate forward-motion geometry (timing only).
   Eigen::Matrix3d k;
   k << 707.0912, 0, 601.8873, 0, 707.0912, 183.1104, 0, 0, 1;
-  const Eigen::Matrix3d f = FundamentalFromPoses(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(),
-                                                 Eigen::Matrix3d::Identity(),
-                                                 Eigen::Vector3d(0.0, 0.0, -0.1), k, k);
+  const Eigen::Matrix3d f =
+      FundamentalFromPoses(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(),
+                           Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, -0.1), k, k);
   std::vector<std::pair<int, int>> pairs;
   int n_tri = 0;
   double tri_cpu = 0.0;
-  const double tri_ms = TimeMs([&] {
-    n_tri = SearchForTriangulation(mo, orb.scale_levels(), FeatureView(ka, da), {}, FeatureView(kb, db),
-                                   {}, f, &pairs);
-  }, &tri_cpu);
-  std::printf("[timing] SearchForTriangulation kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, "
-              "CPU %.2f ms\n", ka.size(), kb.size(), n_tri, tri_ms, tri_cpu);
-  std::printf("[timing] MatchForInitialization kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, "
-              "CPU %.2f ms\n", ka.size(), kb.size(), n_init, init_ms, init_cpu);
-  std::printf("[timing] MatchBruteForce kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, CPU %.2f ms\n",
-              ka.size(), kb.size(), n_bf, bf_ms, bf_cpu);
+  const double tri_ms = TimeMs(
+      [&] {
+        n_tri = SearchForTriangulation(mo, orb.scale_levels(), FeatureView(ka, da), {},
+                                       FeatureView(kb, db), {}, f, &pairs);
+      },
+      &tri_cpu);
+  std::printf(
+      "[timing] SearchForTriangulation kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, "
+      "CPU %.2f ms\n",
+      ka.size(), kb.size(), n_tri, tri_ms, tri_cpu);
+  std::printf(
+      "[timing] MatchForInitialization kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, "
+      "CPU %.2f ms\n",
+      ka.size(), kb.size(), n_init, init_ms, init_cpu);
+  std::printf(
+      "[timing] MatchBruteForce kitti 0->1 (%zu x %zu): %d matches, wall %.2f ms, CPU %.2f ms\n",
+      ka.size(), kb.size(), n_bf, bf_ms, bf_cpu);
 }
 
 }  // namespace

@@ -2,11 +2,10 @@
 // Test images for the SLAM front-end tests: a procedural texture (always available) and the
 // shared data set images (tests skip cleanly when those are absent).
 
+#include <cstdlib>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-
-#include <cstdlib>
 #include <string>
 
 namespace evp::slam::testing {

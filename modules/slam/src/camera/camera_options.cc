@@ -28,8 +28,8 @@ void CameraOptions::Check() const {
   EVP_CONFIG_CHECK(colour == "gray" || colour == "bgr" || colour == "rgb",
                    "camera colour must be gray, bgr or rgb (got '" + colour + "')");
   const PinholeRadtan model(width, height, {fx, fy, cx, cy}, {k1, k2, p1, p2, k3});
-  const double corners[4][2] = {{0.0, 0.0}, {1.0 * width, 0.0}, {0.0, 1.0 * height},
-                                {1.0 * width, 1.0 * height}};
+  const double corners[4][2] = {
+      {0.0, 0.0}, {1.0 * width, 0.0}, {0.0, 1.0 * height}, {1.0 * width, 1.0 * height}};
   for (const auto& c : corners) {
     const Eigen::Vector3d ray = model.Unproject(Eigen::Vector2d(c[0], c[1]));
     Eigen::Vector2d back;

@@ -1,7 +1,6 @@
 #include "evp/slam/camera/pinhole_radtan.h"
 
 #include <Eigen/LU>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>

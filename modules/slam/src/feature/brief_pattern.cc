@@ -22,7 +22,9 @@ class SplitMix64 {
     return z ^ (z >> 31);
   }
   // Uniform in (0, 1).
-  double Uniform() { return (static_cast<double>(Next() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+  double Uniform() {
+    return (static_cast<double>(Next() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+  }
   // Standard normal (Box-Muller, one value per call).
   double Normal() {
     const double u1 = Uniform();

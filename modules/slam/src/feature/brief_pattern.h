@@ -2,7 +2,6 @@
 // Internal: the BRIEF test pattern of the ORB extractor.
 
 #include <opencv2/core/types.hpp>
-
 #include <vector>
 
 namespace evp::slam::internal {

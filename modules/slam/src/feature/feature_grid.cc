@@ -35,8 +35,8 @@ void FeatureGrid::Assign(const std::vector<cv::KeyPoint>& keypoints) {
   }
 }
 
-std::vector<std::size_t> FeatureGrid::GetFeaturesInArea(double x, double y, double r,
-                                                        int min_level, int max_level) const {
+std::vector<std::size_t> FeatureGrid::GetFeaturesInArea(double x, double y, double r, int min_level,
+                                                        int max_level) const {
   std::vector<std::size_t> out;
   GetFeaturesInArea(x, y, r, min_level, max_level, &out);
   return out;

@@ -1,12 +1,12 @@
 #include "evp/slam/feature/orb_extractor.h"
 
 #include <opencv2/core/hal/interface.h>
-#include <opencv2/core/hal/intrin.hpp>
-#include <opencv2/features2d.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core/hal/intrin.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "brief_pattern.h"
 #include "quadtree.h"
@@ -197,8 +197,8 @@ void OrbExtractor::DetectLevel(int level, std::vector<cv::KeyPoint>* out) {
 
   internal::QuadtreeBuffers buffers;
   std::vector<int> kept;
-  internal::DistributeQuadtree(candidates_, static_cast<float>(width),
-                               static_cast<float>(height), quota, &buffers, &kept);
+  internal::DistributeQuadtree(candidates_, static_cast<float>(width), static_cast<float>(height),
+                               quota, &buffers, &kept);
   out->reserve(kept.size());
   const float size = static_cast<float>(options_.patch_size) * scales_.scale[level];
   for (int k : kept) {
@@ -212,8 +212,7 @@ void OrbExtractor::DetectLevel(int level, std::vector<cv::KeyPoint>* out) {
   }
 }
 
-void OrbExtractor::DescribeLevel(int level, const std::vector<cv::KeyPoint>& kps,
-                                 cv::Mat* out) {
+void OrbExtractor::DescribeLevel(int level, const std::vector<cv::KeyPoint>& kps, cv::Mat* out) {
   const int pad = pattern_pad_;
   const cv::Size kernel(options_.blur_kernel_size, options_.blur_kernel_size);
   cv::Mat& blurred = blurred_[level];

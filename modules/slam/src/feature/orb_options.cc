@@ -23,7 +23,8 @@ void OrbOptions::Check() const {
                    "orb patch_size must be odd, in 7..63");
   EVP_CONFIG_CHECK(edge_threshold >= patch_size / 2 + 3 && edge_threshold <= 4 * patch_size,
                    "orb edge_threshold must be >= patch_size / 2 + 3 (and <= 4 patch sizes)");
-  EVP_CONFIG_CHECK(cell_size_px >= 8 && cell_size_px <= 1000, "orb cell_size_px must be in 8..1000");
+  EVP_CONFIG_CHECK(cell_size_px >= 8 && cell_size_px <= 1000,
+                   "orb cell_size_px must be in 8..1000");
   EVP_CONFIG_CHECK(blur_kernel_size >= 1 && blur_kernel_size % 2 == 1 && blur_kernel_size <= 31,
                    "orb blur_kernel_size must be odd, in 1..31");
   EVP_CONFIG_CHECK(std::isfinite(blur_sigma) && blur_sigma > 0.0 && blur_sigma <= 10.0,

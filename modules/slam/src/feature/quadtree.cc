@@ -50,8 +50,8 @@ bool Expandable(const Node& n) {
 
 }  // namespace
 
-void DistributeQuadtree(const std::vector<cv::KeyPoint>& kps, float width, float height,
-                        int quota, QuadtreeBuffers* b, std::vector<int>* kept) {
+void DistributeQuadtree(const std::vector<cv::KeyPoint>& kps, float width, float height, int quota,
+                        QuadtreeBuffers* b, std::vector<int>* kept) {
   kept->clear();
   const int n_kps = static_cast<int>(kps.size());
   if (n_kps == 0 || quota <= 0 || !(width > 0.0f) || !(height > 0.0f)) return;
@@ -85,8 +85,8 @@ void DistributeQuadtree(const std::vector<cv::KeyPoint>& kps, float width, float
   for (int i = 0; i < n_init; ++i) {
     if (b->counts[i + 1] == b->counts[i]) continue;
     const int c = i % cols, r = i / cols;
-    b->nodes.push_back({c * node_w, (c + 1) * node_w, r * node_h, (r + 1) * node_h,
-                        b->counts[i], b->counts[i + 1]});
+    b->nodes.push_back({c * node_w, (c + 1) * node_w, r * node_h, (r + 1) * node_h, b->counts[i],
+                        b->counts[i + 1]});
   }
 
   while (static_cast<int>(b->nodes.size()) < quota) {

@@ -2,7 +2,6 @@
 // Internal: ORB-SLAM's DistributeOctTree, spreading keypoints evenly over an image region.
 
 #include <opencv2/core/types.hpp>
-
 #include <vector>
 
 namespace evp::slam::internal {

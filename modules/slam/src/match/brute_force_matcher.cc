@@ -1,8 +1,8 @@
 #include "evp/slam/match/brute_force_matcher.h"
 
 #include <climits>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 
 #include "evp/slam/match/hamming.h"
 #include "evp/slam/match/rotation_histogram.h"
@@ -32,14 +32,15 @@ inline Nearest FindNearest(const uint8_t* d1, const cv::Mat& train, Distance dis
 }
 
 Nearest FindNearestPortable(const uint8_t* d1, const cv::Mat& train) {
-  return FindNearest(d1, train, [](const uint8_t* a, const uint8_t* b) { return HammingDistance(a, b); });
+  return FindNearest(d1, train,
+                     [](const uint8_t* a, const uint8_t* b) { return HammingDistance(a, b); });
 }
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__POPCNT__)
 // The brute-force loop dominates relocalisation: on x86 CPUs with the popcount instruction
 // (checked at run time) use it even though the build targets baseline x86-64.
 __attribute__((target("popcnt"))) Nearest FindNearestPopcnt(const uint8_t* d1,
-                                                           const cv::Mat& train) {
+                                                            const cv::Mat& train) {
   return FindNearest(d1, train, [](const uint8_t* a, const uint8_t* b) {
     int dist = 0;
     for (int w = 0; w < 4; ++w) {

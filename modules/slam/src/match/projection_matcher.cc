@@ -13,9 +13,9 @@ namespace {
 // How one search flavour selects among the candidates of a query.
 struct SearchRule {
   int max_distance = 0;
-  double ratio = 1.0;               // best < ratio * second (>= 1: no ratio test)
+  double ratio = 1.0;                  // best < ratio * second (>= 1: no ratio test)
   bool ratio_same_level_only = false;  // apply the ratio only if both are on one level
-  bool unique = true;               // one query per frame keypoint (closest wins)
+  bool unique = true;                  // one query per frame keypoint (closest wins)
   bool check_orientation = false;
   const ScaleLevels* chi2_scales = nullptr;  // non-null: reprojection gate
   double chi2 = 0.0;
@@ -131,8 +131,8 @@ ProjectionQuery MakeLastFrameQuery(const MatcherOptions& options, const ScaleLev
   return q;
 }
 
-ProjectionQuery MakeFuseQuery(const MatcherOptions& options, const ScaleLevels& scales,
-                              float u_px, float v_px, int predicted_level) {
+ProjectionQuery MakeFuseQuery(const MatcherOptions& options, const ScaleLevels& scales, float u_px,
+                              float v_px, int predicted_level) {
   const int level = ClampLevel(predicted_level, scales);
   ProjectionQuery q;
   q.u_px = u_px;

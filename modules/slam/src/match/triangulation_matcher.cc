@@ -2,7 +2,6 @@
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
-
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -37,8 +36,7 @@ Eigen::Matrix3d FundamentalFromPoses(const Eigen::Matrix3d& r1, const Eigen::Vec
 int SearchForTriangulation(const MatcherOptions& options, const ScaleLevels& scales,
                            const FeatureView& kf1, const std::vector<bool>& available1,
                            const FeatureView& kf2, const std::vector<bool>& available2,
-                           const Eigen::Matrix3d& f12,
-                           std::vector<std::pair<int, int>>* matches) {
+                           const Eigen::Matrix3d& f12, std::vector<std::pair<int, int>>* matches) {
   const int n1 = kf1.size(), n2 = kf2.size();
   if ((!available1.empty() && static_cast<int>(available1.size()) != n1) ||
       (!available2.empty() && static_cast<int>(available2.size()) != n2) ||

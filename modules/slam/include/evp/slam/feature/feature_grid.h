@@ -1,9 +1,8 @@
 #pragma once
 /// Buckets of undistorted keypoints for fast area queries (ORB-SLAM's 64 x 48 frame grid).
 
-#include <opencv2/core/types.hpp>
-
 #include <cstddef>
+#include <opencv2/core/types.hpp>
 #include <vector>
 
 #include "evp/slam/camera/camera_model.h"
@@ -22,8 +21,7 @@ class FeatureGrid {
   FeatureGrid() = default;
   /// A grid of `cols` x `rows` cells over `bounds` (undistorted px). cols, rows >= 1 and
   /// non-empty bounds, else aborts (programmer error).
-  explicit FeatureGrid(const ImageBounds& bounds, int cols = kDefaultCols,
-                       int rows = kDefaultRows);
+  explicit FeatureGrid(const ImageBounds& bounds, int cols = kDefaultCols, int rows = kDefaultRows);
 
   /// Replaces the content with `undistorted_keypoints` (pt in undistorted px, octave = level).
   /// Keypoints outside the bounds are not stored (queries never return them).

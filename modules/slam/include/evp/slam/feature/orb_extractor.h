@@ -4,7 +4,6 @@
 /// orientation, rotated BRIEF (256 bits) on a Gaussian-blurred level image.
 
 #include <opencv2/core.hpp>
-
 #include <string>
 #include <vector>
 
@@ -63,12 +62,12 @@ class OrbExtractor {
   OrbOptions options_;
   ScaleLevels scales_;
   std::vector<int> features_per_level_;
-  std::vector<int> umax_;              // half-width of the circular patch per row offset
-  std::vector<cv::Point2f> pattern_;   // BRIEF test points, pairs (2i, 2i + 1)
-  int pattern_pad_ = 0;                // border added before blurring (0: not needed), px
+  std::vector<int> umax_;             // half-width of the circular patch per row offset
+  std::vector<cv::Point2f> pattern_;  // BRIEF test points, pairs (2i, 2i + 1)
+  int pattern_pad_ = 0;               // border added before blurring (0: not needed), px
   std::vector<cv::Mat> pyramid_;
-  std::vector<cv::Mat> padded_;        // per level, reused between calls
-  std::vector<cv::Mat> blurred_;       // per level, reused between calls
+  std::vector<cv::Mat> padded_;   // per level, reused between calls
+  std::vector<cv::Mat> blurred_;  // per level, reused between calls
   std::vector<cv::KeyPoint> candidates_;
   std::vector<cv::KeyPoint> cell_candidates_;
 };

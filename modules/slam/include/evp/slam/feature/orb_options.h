@@ -13,11 +13,11 @@ struct OrbOptions {
   int num_levels = 8;               ///< pyramid levels, >= 1
   int fast_threshold_initial = 20;  ///< FAST threshold tried first in each cell, grey levels
   int fast_threshold_min = 7;       ///< FAST threshold retried in cells with no corner, grey levels
-  int edge_threshold = 19;          ///< border without features on every level, px (>= patch radius + 3)
-  int patch_size = 31;              ///< BRIEF / orientation patch diameter, px (odd)
-  int cell_size_px = 30;            ///< FAST detection cell size, px (ORB-SLAM's W = 30)
-  int blur_kernel_size = 7;         ///< Gaussian blur kernel before BRIEF, px (odd)
-  double blur_sigma = 2.0;          ///< Gaussian blur sigma before BRIEF, px
+  int edge_threshold = 19;   ///< border without features on every level, px (>= patch radius + 3)
+  int patch_size = 31;       ///< BRIEF / orientation patch diameter, px (odd)
+  int cell_size_px = 30;     ///< FAST detection cell size, px (ORB-SLAM's W = 30)
+  int blur_kernel_size = 7;  ///< Gaussian blur kernel before BRIEF, px (odd)
+  double blur_sigma = 2.0;   ///< Gaussian blur sigma before BRIEF, px
 
   template <class V>
   void Fields(V& v) {

@@ -10,11 +10,11 @@ namespace evp::slam {
 struct ScaleLevels {
   int num_levels = 1;
   double scale_factor = 1.0;
-  double log_scale_factor = 0.0;   ///< log(scale_factor)
-  std::vector<float> scale;        ///< s^l
-  std::vector<float> inv_scale;    ///< 1 / s^l
-  std::vector<float> sigma2;       ///< (s^l)^2: keypoint position variance at level l, px^2
-  std::vector<float> inv_sigma2;   ///< 1 / sigma2
+  double log_scale_factor = 0.0;  ///< log(scale_factor)
+  std::vector<float> scale;       ///< s^l
+  std::vector<float> inv_scale;   ///< 1 / s^l
+  std::vector<float> sigma2;      ///< (s^l)^2: keypoint position variance at level l, px^2
+  std::vector<float> inv_sigma2;  ///< 1 / sigma2
 
   /// Builds the tables; scale_factor must be >= 1 and num_levels >= 1 (else aborts).
   static ScaleLevels Make(int num_levels, double scale_factor);

@@ -2,7 +2,6 @@
 /// A read-only view of one frame's features, the input of every matcher.
 
 #include <opencv2/core.hpp>
-
 #include <vector>
 
 #include "evp/slam/feature/feature_grid.h"

@@ -1,10 +1,9 @@
 #pragma once
 /// Hamming distance between 256-bit ORB descriptors.
 
-#include <opencv2/core.hpp>
-
 #include <cstdint>
 #include <cstring>
+#include <opencv2/core.hpp>
 
 namespace evp::slam {
 

@@ -3,7 +3,6 @@
 /// SearchForInitialization).
 
 #include <opencv2/core.hpp>
-
 #include <vector>
 
 #include "evp/slam/match/feature_view.h"

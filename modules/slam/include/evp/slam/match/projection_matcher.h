@@ -4,7 +4,6 @@
 /// matched to the frame's keypoints near their prediction.
 
 #include <opencv2/core.hpp>
-
 #include <vector>
 
 #include "evp/slam/feature/scale_levels.h"
@@ -16,12 +15,13 @@ namespace evp::slam {
 /// One point to look for in the target frame. The geometric tests (in front of the camera,
 /// inside the bounds, in the scale-invariance distance range, viewing angle) are the caller's.
 struct ProjectionQuery {
-  float u_px = 0.0f;          ///< predicted undistorted x in the target frame, px
-  float v_px = 0.0f;          ///< predicted undistorted y in the target frame, px
-  float radius_px = 0.0f;     ///< half-side of the square search window, px (already scaled)
-  int min_level = -1;         ///< lowest pyramid level searched, inclusive (< 0: none)
-  int max_level = -1;         ///< highest pyramid level searched, inclusive (< 0: none)
-  float ref_angle_deg = -1.0f;  ///< angle of the reference keypoint for the rotation check (< 0: none)
+  float u_px = 0.0f;       ///< predicted undistorted x in the target frame, px
+  float v_px = 0.0f;       ///< predicted undistorted y in the target frame, px
+  float radius_px = 0.0f;  ///< half-side of the square search window, px (already scaled)
+  int min_level = -1;      ///< lowest pyramid level searched, inclusive (< 0: none)
+  int max_level = -1;      ///< highest pyramid level searched, inclusive (< 0: none)
+  float ref_angle_deg =
+      -1.0f;  ///< angle of the reference keypoint for the rotation check (< 0: none)
 };
 
 /// Builds a local-map query (ORB-SLAM Tracking::SearchLocalPoints): radius = th *
@@ -42,8 +42,8 @@ ProjectionQuery MakeLastFrameQuery(const MatcherOptions& options, const ScaleLev
 
 /// Builds a fuse query (ORB-SLAM ORBmatcher::Fuse): radius = fuse_radius_px * scale[level],
 /// levels [predicted_level - 1, predicted_level].
-ProjectionQuery MakeFuseQuery(const MatcherOptions& options, const ScaleLevels& scales,
-                              float u_px, float v_px, int predicted_level);
+ProjectionQuery MakeFuseQuery(const MatcherOptions& options, const ScaleLevels& scales, float u_px,
+                              float v_px, int predicted_level);
 
 /// Local-map search. Query i uses row i of `query_descriptors` (queries.size() x 32).
 /// Candidates are frame keypoints in the window and level range with taken[idx] false

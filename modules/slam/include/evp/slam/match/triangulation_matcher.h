@@ -3,7 +3,6 @@
 /// SearchForTriangulation), with the epipolar constraint instead of a vocabulary.
 
 #include <Eigen/Core>
-
 #include <utility>
 #include <vector>
 
@@ -32,7 +31,6 @@ Eigen::Matrix3d FundamentalFromPoses(const Eigen::Matrix3d& r1, const Eigen::Vec
 int SearchForTriangulation(const MatcherOptions& options, const ScaleLevels& scales,
                            const FeatureView& kf1, const std::vector<bool>& available1,
                            const FeatureView& kf2, const std::vector<bool>& available2,
-                           const Eigen::Matrix3d& f12,
-                           std::vector<std::pair<int, int>>* matches);
+                           const Eigen::Matrix3d& f12, std::vector<std::pair<int, int>>* matches);
 
 }  // namespace evp::slam
