@@ -3,3 +3,11 @@
 file(GLOB_RECURSE EVP_SLAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
 evp_add_library(evp_slam SOURCES ${EVP_SLAM_SOURCES}
   LINKS evp_common Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres Threads::Threads)
+
+# The offline runner: a small library (so tests can run it) and a thin main.
+if(TARGET evp_camera)
+  add_library(evp_slam_runner STATIC apps/slam_runner.cc)
+  target_include_directories(evp_slam_runner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps)
+  target_link_libraries(evp_slam_runner PUBLIC evp_slam evp_camera PRIVATE evp_warnings)
+  evp_add_app(evp-slam-run SOURCES apps/evp_slam_run.cc LINKS evp_slam_runner)
+endif()

@@ -5,3 +5,7 @@ foreach(src ${EVP_SLAM_TESTS})
   string(REGEX REPLACE "_test$" "" name ${name})
   evp_add_test(slam_${name} SOURCES ${src} LINKS evp_slam evp_test_support)
 endforeach()
+# The system tests render their images.
+if(TARGET slam_system)
+  target_link_libraries(slam_system PRIVATE evp_render)
+endif()

@@ -19,8 +19,9 @@ std::unique_ptr<KeyFrame> MakeKeyFrame(int n, std::mt19937* rng, int level = 0,
     kps.emplace_back(cv::Point2f(10.0f + i % 50, 10.0f + i / 50), 31.0f, -1.0f, 0.0f, level);
     for (int b = 0; b < 32; ++b) desc.at<uint8_t>(i, b) = static_cast<uint8_t>((*rng)() & 0xff);
   }
-  auto f = std::make_shared<Features>(kps, desc, PyramidScales::Make(8, 1.2f),
-                                      Intrinsics{500, 500, 320, 240}, 0, 0, 640, 480);
+  auto f = std::make_shared<Features>(kps, desc, ScaleLevels::Make(8, 1.2),
+                                      PinholeIntrinsics{500, 500, 320, 240},
+                                      ImageBounds{0, 640, 0, 480});
   auto kf = std::make_unique<KeyFrame>();
   kf->features = f;
   kf->cam_from_world.translation() = Eigen::Vector3d(-x, 0, 0);

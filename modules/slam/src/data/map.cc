@@ -1,5 +1,7 @@
 #include "evp/slam/data/map.h"
 
+#include "evp/slam/match/hamming.h"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -13,13 +15,6 @@ namespace {
   std::abort();
 }
 }  // namespace
-
-int MapPoint::PredictLevel(double distance, float log_scale_factor, int levels) const {
-  if (distance <= 0) return levels - 1;
-  const double ratio = max_distance / distance;
-  int level = static_cast<int>(std::ceil(std::log(ratio) / log_scale_factor));
-  return std::clamp(level, 0, levels - 1);
-}
 
 KeyFrameId Map::AddKeyFrame(std::unique_ptr<KeyFrame> keyframe) {
   const KeyFrameId id(next_kf_++);
@@ -155,8 +150,19 @@ MapPointId Map::ReplaceMapPoint(MapPointId from, MapPointId to) {
   }
   a->observations.clear();
   points_.erase(from);
+  replaced_[from] = to;
   UpdateDescriptor(to);
   return to;
+}
+
+MapPointId Map::Resolve(MapPointId id) const {
+  for (int guard = 0; guard < 64 && id.valid(); ++guard) {
+    if (points_.count(id)) return id;
+    auto it = replaced_.find(id);
+    if (it == replaced_.end()) return MapPointId();
+    id = it->second;
+  }
+  return MapPointId();
 }
 
 void Map::SortCovisibles(KeyFrame* kf) {
@@ -227,7 +233,7 @@ void Map::UpdateDescriptor(MapPointId mp_id) {
   const int n = static_cast<int>(d.size());
   std::vector<int> dist(n * n, 0);
   for (int i = 0; i < n; ++i) {
-    for (int j = i + 1; j < n; ++j) dist[i * n + j] = dist[j * n + i] = DescriptorDistance(d[i], d[j]);
+    for (int j = i + 1; j < n; ++j) dist[i * n + j] = dist[j * n + i] = HammingDistance(d[i], d[j]);
   }
   int best = 0, best_median = 1 << 30;
   for (int i = 0; i < n; ++i) {
@@ -262,7 +268,7 @@ void Map::UpdateNormalAndDepth(MapPointId mp_id) {
   const int level = ref->features->keypoint(obs->second).octave;
   const auto& scales = ref->features->scales();
   const double level_factor = scales.scale[level];
-  const int levels = scales.levels();
+  const int levels = scales.num_levels;
   mp->max_distance = dist * level_factor;
   mp->min_distance = mp->max_distance / scales.scale[levels - 1];
   mp->normal = normal.norm() > 0 ? Eigen::Vector3d(normal.normalized()) : normal;
@@ -357,6 +363,7 @@ void Map::Clear() {
   keyframes_.clear();
   points_.clear();
   retired_.clear();
+  replaced_.clear();
   root_ = KeyFrameId();
   next_kf_ = 0;
   next_mp_ = 0;

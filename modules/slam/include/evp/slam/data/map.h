@@ -42,6 +42,9 @@ class Map {
   /// sees `to`), counters are added, `from` is erased. Returns `to`.
   MapPointId ReplaceMapPoint(MapPointId from, MapPointId to);
 
+  /// The point `id` became after fusions (itself if never replaced); invalid if erased.
+  MapPointId Resolve(MapPointId id) const;
+
   /// Recomputes the covisibility edges of `kf` (and the reverse edges) from shared points;
   /// sets the parent of a keyframe without one to its best covisible.
   void UpdateConnections(KeyFrameId kf);
@@ -92,6 +95,9 @@ class Map {
   /// Removes everything and restarts the id counters.
   void Clear();
 
+  /// Changes the covisibility threshold (for edges computed from now on).
+  void set_covisibility_min_shared(int n) { min_shared_ = n; }
+
   std::mutex& mutex() const { return mutex_; }
 
  private:
@@ -108,6 +114,7 @@ class Map {
   std::unordered_map<KeyFrameId, std::unique_ptr<KeyFrame>> keyframes_;
   std::unordered_map<MapPointId, std::unique_ptr<MapPoint>> points_;
   std::unordered_map<KeyFrameId, Retired> retired_;
+  std::unordered_map<MapPointId, MapPointId> replaced_;
   mutable std::mutex mutex_;
 };
 

@@ -29,8 +29,6 @@ struct MapPoint {
 
   double FoundRatio() const { return static_cast<double>(found) / std::max(visible, 1); }
   int NumObservations() const { return static_cast<int>(observations.size()); }
-  /// Predicted pyramid level for a point at `distance` (ORB-SLAM's PredictScale).
-  int PredictLevel(double distance, float log_scale_factor, int levels) const;
 };
 
 }  // namespace evp::slam

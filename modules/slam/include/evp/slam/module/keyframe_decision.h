@@ -9,7 +9,7 @@ namespace evp::slam {
 
 /// Thresholds of the keyframe decision.
 struct KeyFrameDecisionOptions {
-  int min_frames = 0;              ///< frames since the last keyframe before one may be made when mapping is idle
+  int min_frames = 3;              ///< frames since the last keyframe before one may be made when mapping is idle (KITTI 07: 0 -> 1.4 %, 3 -> 0.8 % ATE)
   int max_frames = 10;             ///< frames since the last keyframe after which one is due (about the frame rate)
   double reference_ratio = 0.9;    ///< make one if tracked inliers < ratio * points of the reference keyframe
   int min_inliers = 15;            ///< never from a frame tracking fewer inliers than this

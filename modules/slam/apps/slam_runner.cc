@@ -1,0 +1,292 @@
+#include "slam_runner.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <sys/stat.h>
+
+#include "evp/camera/sources.h"
+#include "evp/slam/system/settings.h"
+
+namespace evp::slam {
+namespace {
+
+const char* kUsage =
+    "usage: evp-slam-run --dataset PATH [--format auto|kitti|tum|euroc|folder|lcmlog]\n"
+    "                    [--camera FILE] [--config FILE] --trajectory OUT.txt\n"
+    "                    [--keyframes OUT.txt] [--stats OUT.json] [--threading sync|async]\n"
+    "                    [--max-frames N] [--no-progress] [--quiet-config]\n"
+    "                    [--log-frames]\n";
+
+bool Exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  const double f = pos - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+void Progress(int64_t done, int64_t total, const TrackResult& r) {
+  const int width = 40;
+  const double frac = total > 0 ? static_cast<double>(done) / total : 0;
+  const int fill = static_cast<int>(frac * width);
+  std::fprintf(stderr, "\r[%.*s%*s] %lld/%lld %-12s kf %d pts %d  ", fill,
+               "########################################", width - fill, "",
+               static_cast<long long>(done), static_cast<long long>(total), ToString(r.state),
+               r.num_keyframes, r.num_map_points);
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+bool ParseRunnerArgs(int argc, char** argv, RunnerArgs* a) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw ConfigError(k + " needs a value\n" + kUsage);
+      return argv[++i];
+    };
+    if (k == "--help" || k == "-h") {
+      std::cout << kUsage;
+      return false;
+    } else if (k == "--dataset") {
+      a->dataset = value();
+    } else if (k == "--format") {
+      a->format = value();
+    } else if (k == "--camera") {
+      a->camera = value();
+    } else if (k == "--config") {
+      a->config = value();
+    } else if (k == "--trajectory") {
+      a->trajectory = value();
+    } else if (k == "--keyframes") {
+      a->keyframes = value();
+    } else if (k == "--stats") {
+      a->stats = value();
+    } else if (k == "--threading") {
+      a->threading = value();
+    } else if (k == "--max-frames") {
+      try {
+        a->max_frames = std::stoll(value());
+      } catch (const std::exception&) {
+        throw ConfigError("--max-frames needs an integer");
+      }
+    } else if (k == "--no-progress") {
+      a->progress = false;
+    } else if (k == "--log-frames") {
+      a->log_frames = true;
+    } else if (k == "--quiet-config") {
+      a->print_config = false;
+    } else {
+      throw ConfigError("unknown argument '" + k + "'\n" + kUsage);
+    }
+  }
+  if (a->dataset.empty()) throw ConfigError(std::string("--dataset is required\n") + kUsage);
+  if (a->trajectory.empty()) throw ConfigError(std::string("--trajectory is required\n") + kUsage);
+  static const char* formats[] = {"auto", "kitti", "tum", "euroc", "folder", "lcmlog"};
+  if (std::find(std::begin(formats), std::end(formats), a->format) == std::end(formats)) {
+    throw ConfigError("--format must be auto|kitti|tum|euroc|folder|lcmlog, not '" + a->format + "'");
+  }
+  return true;
+}
+
+std::vector<Telemetry> ReadTelemetryFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open");
+  std::vector<Telemetry> out;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::istringstream ss(line);
+    double t, range, baro, qw, qx, qy, qz;
+    if (!(ss >> t >> range >> baro >> qw >> qx >> qy >> qz)) {
+      throw ConfigError(path + ":" + std::to_string(n) +
+                        ": expected 'timestamp_s range_m baro_alt_m qw qx qy qz'");
+    }
+    Telemetry tm;
+    tm.utime_us = static_cast<int64_t>(std::llround(t * 1e6));
+    tm.range_m = range;
+    tm.baro_altitude_m = baro;
+    tm.world_from_body = Eigen::Quaterniond(qw, qx, qy, qz);
+    tm.attitude_valid = std::isfinite(qw) && std::isfinite(qx) && std::isfinite(qy) && std::isfinite(qz);
+    out.push_back(tm);
+  }
+  return out;
+}
+
+void WriteTum(const std::string& path, const std::vector<TrajectoryEntry>& poses) {
+  std::ofstream out(path);
+  if (!out) throw ConfigError(path + ": cannot write");
+  char buf[256];
+  for (const auto& p : poses) {
+    const Eigen::Quaterniond q(p.world_from_camera.linear());
+    const Eigen::Vector3d t = p.world_from_camera.translation();
+    std::snprintf(buf, sizeof(buf), "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n",
+                  p.utime_us * 1e-6, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+    out << buf;
+  }
+}
+
+std::string StatsToJson(const RunStats& s) {
+  std::ostringstream o;
+  o << "{\n  \"frames\": " << s.frames << ",\n  \"frames_tracked\": " << s.frames_tracked
+    << ",\n  \"init_frame\": " << s.init_frame << ",\n  \"keyframes\": " << s.keyframes
+    << ",\n  \"map_points\": " << s.map_points << ",\n  \"resets\": " << s.resets
+    << ",\n  \"track_ms_median\": " << s.track_ms_median
+    << ",\n  \"track_ms_mean\": " << s.track_ms_mean << ",\n  \"track_ms_p95\": " << s.track_ms_p95
+    << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"world_frame\": \"" << s.world_frame << "\"\n}\n";
+  return o.str();
+}
+
+RunStats RunSlam(const RunnerArgs& args) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (args.format == "lcmlog") {
+    throw ConfigError("--format lcmlog is not supported yet (use evp-log2db or a folder)");
+  }
+  camera::SourceOptions so;
+  so.type = args.format;
+  so.path = args.dataset;
+  auto source = camera::OpenImageSource(so);
+  const std::string layout = camera::DetectFolderLayout(args.dataset);
+
+  SlamOptions options;
+  if (!args.config.empty()) LoadSettings(args.config, &options);
+  bool camera_has_size = true;
+  std::string camera_file = args.camera;
+  if (camera_file.empty()) {
+    if (Exists(args.dataset + "/camera.yaml")) camera_file = args.dataset + "/camera.yaml";
+    else if (Exists(args.dataset + "/calib.txt")) camera_file = args.dataset + "/calib.txt";
+  }
+  if (!camera_file.empty()) {
+    const std::string f = DetectSettingsFormat(camera_file);
+    if (f == "kitti_calib") {
+      LoadKittiCalib(camera_file, &options.camera);
+      camera_has_size = false;
+    } else if (f == "orbslam") {
+      LoadOrbSlamSettings(camera_file, &options);
+    } else {
+      LoadEvpCamera(camera_file, &options.camera);
+    }
+  } else if (args.config.empty()) {
+    throw ConfigError("no camera: give --camera FILE or put camera.yaml / calib.txt in the dataset");
+  }
+  if (!args.threading.empty()) options.threading = args.threading;
+
+  std::vector<Telemetry> telemetry;
+  if (Exists(args.dataset + "/telemetry.txt")) telemetry = ReadTelemetryFile(args.dataset + "/telemetry.txt");
+
+  // The first image fixes the size when the calibration has none.
+  camera::SourceFrame sf;
+  std::string why;
+  auto next = [&]() -> bool {
+    for (;;) {
+      const auto st = source->Next(&sf, &why);
+      if (st == camera::SourceStatus::kOk) return true;
+      if (st == camera::SourceStatus::kSkip) {
+        std::cerr << "skipping: " << why << "\n";
+        continue;
+      }
+      if (st == camera::SourceStatus::kError) std::cerr << "source error: " << why << "\n";
+      return false;
+    }
+  };
+  RunStats stats;
+  if (!next()) throw ConfigError(args.dataset + ": no image");
+  if (!camera_has_size) {
+    options.camera.width = sf.image.cols;
+    options.camera.height = sf.image.rows;
+  }
+  options.Check();
+  if (args.print_config) {
+    std::cerr << "# dataset: " << source->Describe() << " (" << (layout.empty() ? "?" : layout)
+              << "), telemetry samples: " << telemetry.size() << "\n"
+              << OptionsToYaml(options) << "\n";
+  }
+  Slam slam(options);
+  const bool tty = args.progress && ::isatty(2);
+  const int64_t total = source->Size();
+  std::vector<double> track_ms;
+  std::size_t next_tm = 0;
+  int rejected = 0;
+  do {
+    if (args.max_frames >= 0 && stats.frames >= args.max_frames) break;
+    while (next_tm < telemetry.size() && telemetry[next_tm].utime_us <= sf.utime) {
+      slam.AddTelemetry(telemetry[next_tm++]);
+    }
+    const TrackResult r = slam.TrackImage(sf.image, sf.utime);
+    if (!r.accepted) {
+      ++rejected;
+      std::cerr << "image " << sf.index << " (" << sf.name << ") rejected: " << r.reject_reason << "\n";
+      continue;
+    }
+    ++stats.frames;
+    if (r.initialized_now && stats.init_frame < 0) stats.init_frame = r.frame_index;
+    if (r.pose_valid) ++stats.frames_tracked;
+    if (r.state == TrackingState::kOk || r.state == TrackingState::kRelocalized ||
+        r.state == TrackingState::kLost) {
+      track_ms.push_back(r.timings.extract_ms + r.timings.track_ms);
+    }
+    if (args.log_frames) {
+      std::fprintf(stderr,
+                   "frame %lld t %.6f %s %s kp %d inliers %d kf %d pts %d%s ms extract %.1f "
+                   "track %.1f mapping %.1f\n",
+                   static_cast<long long>(r.frame_index), r.utime_us * 1e-6, ToString(r.state),
+                   r.method.c_str(), r.num_keypoints, r.tracked_features, r.num_keyframes,
+                   r.num_map_points, r.new_keyframe ? " NEWKF" : "", r.timings.extract_ms,
+                   r.timings.track_ms, r.timings.mapping_ms);
+    } else if (tty) {
+      Progress(stats.frames, total, r);
+    }
+  } while (next());
+  slam.WaitForMapping();
+  if (tty) std::fprintf(stderr, "\n");
+
+  const auto traj = slam.Trajectory();
+  WriteTum(args.trajectory, traj);
+  if (!args.keyframes.empty()) WriteTum(args.keyframes, slam.KeyFrameTrajectory());
+  const auto snap = slam.Snapshot();
+  stats.keyframes = static_cast<int>(snap->keyframes.size());
+  stats.map_points = static_cast<int>(snap->points.size());
+  stats.resets = static_cast<int>(slam.counters().Get("resets"));
+  stats.world_frame = snap->frame == WorldFrame::kWorldMetric ? "world_metric" : "first_camera_up_to_scale";
+  stats.track_ms_median = Percentile(track_ms, 0.5);
+  stats.track_ms_p95 = Percentile(track_ms, 0.95);
+  double sum = 0;
+  for (double v : track_ms) sum += v;
+  stats.track_ms_mean = track_ms.empty() ? 0 : sum / track_ms.size();
+  stats.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (!args.stats.empty()) {
+    std::ofstream out(args.stats);
+    if (!out) throw ConfigError(args.stats + ": cannot write");
+    out << StatsToJson(stats);
+  }
+  char line[512];
+  std::snprintf(line, sizeof(line),
+                "evp-slam-run: %lld frames, %lld tracked (%.1f%%), init at frame %lld, %d keyframes, "
+                "%d map points, %d resets, %d rejected, track ms median %.1f mean %.1f p95 %.1f, "
+                "%.1f s, %s, %zu poses written",
+                static_cast<long long>(stats.frames), static_cast<long long>(stats.frames_tracked),
+                stats.frames ? 100.0 * stats.frames_tracked / stats.frames : 0.0,
+                static_cast<long long>(stats.init_frame), stats.keyframes, stats.map_points,
+                stats.resets, rejected, stats.track_ms_median, stats.track_ms_mean,
+                stats.track_ms_p95, stats.wall_s, stats.world_frame.c_str(), traj.size());
+  std::cout << line << std::endl;
+  return stats;
+}
+
+}  // namespace evp::slam

@@ -1,0 +1,59 @@
+#pragma once
+/// The offline runner behind evp-slam-run: reads a dataset (KITTI, TUM-like incl. rendered
+/// datasets with telemetry.txt, EuRoC, image folder), feeds the Slam facade, writes the
+/// trajectory (TUM), keyframes and stats. A library class so tests can run the whole program.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "evp/slam/system/slam.h"
+
+namespace evp::slam {
+
+struct RunnerArgs {
+  std::string dataset;
+  std::string format = "auto";  ///< auto | kitti | tum | euroc | folder | lcmlog
+  std::string camera;           ///< camera file (EVP camera YAML, ORB-SLAM YAML, KITTI calib.txt)
+  std::string config;           ///< SLAM settings (EVP YAML or ORB-SLAM YAML)
+  std::string trajectory;       ///< TUM output, required
+  std::string keyframes;        ///< TUM output of keyframes, optional
+  std::string stats;            ///< JSON output, optional
+  std::string threading;        ///< overrides the config's threading if set
+  int64_t max_frames = -1;      ///< stop after this many images (-1 = all)
+  bool progress = true;         ///< progress bar when stderr is a terminal
+  bool print_config = true;     ///< print the effective options
+  bool log_frames = false;      ///< one line per image on stderr (state, method, inliers, times)
+};
+
+/// Parses the command line; throws ConfigError with a usage message on bad arguments.
+/// Returns false if --help was asked (usage printed).
+bool ParseRunnerArgs(int argc, char** argv, RunnerArgs* args);
+
+/// What a run measured.
+struct RunStats {
+  int64_t frames = 0;
+  int64_t frames_tracked = 0;
+  int64_t init_frame = -1;   ///< index of the image that completed initialisation
+  int keyframes = 0;
+  int map_points = 0;
+  int resets = 0;
+  double track_ms_median = 0, track_ms_mean = 0, track_ms_p95 = 0;
+  double wall_s = 0;
+  std::string world_frame;   ///< "world_metric" | "first_camera_up_to_scale"
+};
+
+/// Reads the dataset's telemetry.txt (`timestamp_s range_m baro_alt_m qw qx qy qz`, '#'
+/// comments). Throws ConfigError naming the line on malformed input.
+std::vector<Telemetry> ReadTelemetryFile(const std::string& path);
+
+/// Writes poses in TUM format (`t tx ty tz qx qy qz qw`, world_from_camera).
+void WriteTum(const std::string& path, const std::vector<TrajectoryEntry>& poses);
+
+/// Runs everything. Throws ConfigError / camera::SourceError on unusable input.
+RunStats RunSlam(const RunnerArgs& args);
+
+/// RunStats as JSON.
+std::string StatsToJson(const RunStats& s);
+
+}  // namespace evp::slam

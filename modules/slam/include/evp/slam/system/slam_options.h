@@ -1,0 +1,81 @@
+#pragma once
+/// Every option of the SLAM system, composed from the options of its parts.
+
+#include <string>
+
+#include "evp/common/options.h"
+#include "evp/slam/camera/camera_options.h"
+#include "evp/slam/feature/orb_options.h"
+#include "evp/slam/match/matcher_options.h"
+#include "evp/slam/module/initializer.h"
+#include "evp/slam/module/local_mapper.h"
+#include "evp/slam/module/tracker.h"
+
+namespace evp::slam {
+
+/// Metric scale and gravity alignment from telemetry (range / baro height, attitude).
+struct WorldOptions {
+  bool use_telemetry = true;          ///< align to world ENU and fix metric scale when telemetry is there
+  bool use_baro = true;               ///< use baro altitude above take-off when no range reading
+  double max_telemetry_age_s = 0.2;   ///< telemetry farther than this from an image time is not used, s
+  double min_height_m = 0.3;          ///< ignore heights below this (on the ground), m
+  double max_range_m = 200.0;         ///< ignore range readings above this, m
+  /// body_from_camera rotation as rows (default: the downward mount of docs/architecture.md).
+  std::vector<double> body_from_camera = {0, -1, 0, -1, 0, 0, 0, 0, -1};
+  bool correct_scale_drift = true;    ///< keep correcting scale at keyframes from later heights
+  double drift_min_error = 0.03;      ///< correct when |height ratio - 1| exceeds this
+  double drift_gain = 0.5;            ///< fraction of the log scale error corrected per keyframe
+  int drift_min_points = 30;          ///< ground points a keyframe needs to measure its height
+
+  template <class V>
+  void Fields(V& v) {
+    v("use_telemetry", use_telemetry, "");
+    v("use_baro", use_baro, "");
+    v("max_telemetry_age_s", max_telemetry_age_s, "s");
+    v("min_height_m", min_height_m, "m");
+    v("max_range_m", max_range_m, "m");
+    v("body_from_camera", body_from_camera, "3x3 row-major rotation");
+    v("correct_scale_drift", correct_scale_drift, "");
+    v("drift_min_error", drift_min_error, "");
+    v("drift_gain", drift_gain, "");
+    v("drift_min_points", drift_min_points, "points");
+  }
+  void Check() const;
+};
+
+/// The SLAM system's options.
+struct SlamOptions {
+  CameraOptions camera;
+  OrbOptions orb;
+  /// ORB features of the initialisation frames; 0 = twice orb.num_features (as ORB-SLAM2).
+  int init_num_features = 0;
+  MatcherOptions matcher;
+  InitializerOptions init;
+  TrackingOptions tracking;
+  MappingOptions mapping;
+  WorldOptions world;
+  std::string threading = "sync";  ///< sync: mapping inline, deterministic; async: own thread
+  int keyframe_queue_capacity = 3;  ///< async: keyframes waiting for the mapper
+  int covisibility_min_shared = 15; ///< points two keyframes share for a covisibility edge
+  int reset_if_lost_keyframes = 5;  ///< lost with at most this many keyframes: start over
+
+  template <class V>
+  void Fields(V& v) {
+    v("camera", camera, "");
+    v("orb", orb, "");
+    v("init_num_features", init_num_features, "features, 0 = 2 * orb.num_features");
+    v("matcher", matcher, "");
+    v("init", init, "");
+    v("tracking", tracking, "");
+    v("mapping", mapping, "");
+    v("world", world, "");
+    v("threading", threading, "sync | async");
+    v("keyframe_queue_capacity", keyframe_queue_capacity, "keyframes");
+    v("covisibility_min_shared", covisibility_min_shared, "points");
+    v("reset_if_lost_keyframes", reset_if_lost_keyframes, "keyframes");
+  }
+  /// Checks every part; throws evp::ConfigError.
+  void Check() const;
+};
+
+}  // namespace evp::slam

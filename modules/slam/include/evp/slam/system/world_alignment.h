@@ -1,0 +1,73 @@
+#pragma once
+/// Metric scale and a gravity-aligned world frame from telemetry: height above ground (range
+/// sensor, else baro altitude) and attitude world_from_body.
+///
+/// At initialisation the map (first camera frame, arbitrary scale) is rotated so that z is up
+/// (ENU heading from the attitude) and scaled so that the first camera's height over the
+/// ground plane of the initial map equals the measured height; the origin stays at the first
+/// camera. Later keyframes compare their height over the local ground with the measurement
+/// and correct scale drift about the current camera.
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <mutex>
+#include <optional>
+
+#include "evp/slam/data/map.h"
+#include "evp/slam/system/slam_options.h"
+
+namespace evp::slam {
+
+/// One telemetry sample (what the TELEMETRY message carries that SLAM uses).
+struct Telemetry {
+  int64_t utime_us = 0;                                        ///< sample time
+  double range_m = std::numeric_limits<double>::quiet_NaN();  ///< downward range along body -z; NaN = none
+  double baro_altitude_m = std::numeric_limits<double>::quiet_NaN();  ///< above take-off; NaN = none
+  bool attitude_valid = false;
+  Eigen::Quaterniond world_from_body = Eigen::Quaterniond::Identity();  ///< ENU from FLU
+};
+
+/// A similarity applied to the map: x_new = scale * R * x_old + t.
+struct MapSimilarity {
+  double scale = 1.0;
+  Eigen::Isometry3d new_from_old = Eigen::Isometry3d::Identity();
+};
+
+/// Thread-safe: telemetry from any thread, the rest from whoever holds the map lock.
+class WorldAligner {
+ public:
+  explicit WorldAligner(const WorldOptions& options);
+
+  /// Stores a sample. Returns false (and stores nothing) for NaN/inf attitude, a
+  /// non-unit quaternion, an infinite range, or a time older than the newest sample.
+  bool Add(const Telemetry& t, std::string* why);
+  /// The sample nearest to `utime_us` within max_telemetry_age_s.
+  std::optional<Telemetry> At(int64_t utime_us) const;
+  /// Height of the body above ground at `utime_us`, m, if measurable.
+  std::optional<double> HeightAt(int64_t utime_us) const;
+
+  /// Aligns a fresh map whose root keyframe is the first camera at the origin. Caller holds the
+  /// map lock. Returns the similarity applied, or nullopt (map untouched) without telemetry or
+  /// ground points.
+  std::optional<MapSimilarity> Align(Map* map);
+  /// Scale-drift correction at keyframe `kf`; nullopt if nothing was changed.
+  std::optional<MapSimilarity> CorrectDrift(Map* map, KeyFrameId kf);
+
+  /// New options; forgets the alignment (keeps the telemetry samples).
+  void Configure(const WorldOptions& options);
+
+  bool aligned() const { return aligned_; }
+  void Reset();
+
+ private:
+  WorldOptions options_;
+  Eigen::Matrix3d body_from_camera_;
+  mutable std::mutex mutex_;
+  std::deque<Telemetry> samples_;
+  bool aligned_ = false;
+};
+
+}  // namespace evp::slam

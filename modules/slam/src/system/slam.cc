@@ -1,0 +1,439 @@
+#include "evp/slam/system/slam.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+
+#include "evp/common/log.h"
+
+namespace evp::slam {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+const char* ToString(TrackingState s) {
+  switch (s) {
+    case TrackingState::kInitializing: return "INITIALIZING";
+    case TrackingState::kOk: return "OK";
+    case TrackingState::kLost: return "LOST";
+    case TrackingState::kRelocalized: return "RELOCALIZED";
+    case TrackingState::kDisabled: return "DISABLED";
+  }
+  return "?";
+}
+
+Slam::Slam(const SlamOptions& options) {
+  options.Check();
+  Build(options);
+}
+
+Slam::~Slam() { StopMapper(); }
+
+void Slam::Build(const SlamOptions& options) {
+  options_ = options;
+  camera_ = MakeCamera(options.camera);
+  extractor_ = std::make_unique<OrbExtractor>(options.orb);
+  OrbOptions init_orb = options.orb;
+  init_orb.num_features =
+      options.init_num_features > 0 ? options.init_num_features : 2 * options.orb.num_features;
+  init_extractor_ = std::make_unique<OrbExtractor>(init_orb);
+  // The map object lives as long as the Slam (readers on other threads lock its mutex).
+  if (!map_) map_ = std::make_unique<Map>(options.covisibility_min_shared);
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  map_->Clear();
+  map_->set_covisibility_min_shared(options.covisibility_min_shared);
+  records_.clear();
+  pending_.clear();
+  last_state_ = TrackingState::kInitializing;
+  last_world_from_camera_.reset();
+  metric_ = false;
+  initializer_ = std::make_unique<Initializer>(options.init, options.matcher);
+  tracker_ = std::make_unique<Tracker>(options.tracking, options.matcher, map_.get());
+  mapper_ = std::make_unique<LocalMapper>(options.mapping, options.matcher, map_.get());
+  // Telemetry may arrive from another thread at any time: the aligner object stays.
+  if (!aligner_) {
+    aligner_ = std::make_unique<WorldAligner>(options.world);
+  } else {
+    aligner_->Configure(options.world);
+  }
+  initialized_ = false;
+  if (options.threading == "async") StartMapper();
+}
+
+
+void Slam::StartMapper() {
+  queue_ = std::make_unique<BoundedQueue<KeyFrameId>>(options_.keyframe_queue_capacity,
+                                                      OverflowPolicy::kBlock);
+  mapper_thread_ = std::thread([this] { MapperLoop(); });
+}
+
+void Slam::StopMapper() {
+  if (!queue_) return;
+  queue_->Close();
+  abort_ba_ = true;
+  if (mapper_thread_.joinable()) mapper_thread_.join();
+  queue_.reset();
+  abort_ba_ = false;
+}
+
+void Slam::MapperLoop() {
+  while (auto kf = queue_->Pop()) {
+    mapper_busy_ = true;
+    abort_ba_ = false;
+    const MappingStats stats = mapper_->Process(*kf, &abort_ba_, &map_epoch_);
+    AfterKeyFrame(*kf);
+    counters_.Add("mapping.keyframes");
+    (void)stats;
+    {
+      std::lock_guard<std::mutex> lock(idle_mutex_);
+      mapper_busy_ = false;
+    }
+    idle_cv_.notify_all();
+  }
+  std::lock_guard<std::mutex> lock(idle_mutex_);
+  mapper_busy_ = false;
+  idle_cv_.notify_all();
+}
+
+void Slam::WaitForMapping() {
+  if (!queue_) return;
+  std::unique_lock<std::mutex> lock(idle_mutex_);
+  idle_cv_.wait(lock, [&] { return queue_->size() == 0 && !mapper_busy_; });
+}
+
+void Slam::AfterKeyFrame(KeyFrameId kf) {
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  if (auto sim = aligner_->CorrectDrift(map_.get(), kf)) {
+    ++map_epoch_;
+    pending_.push_back(*sim);
+    counters_.Add("world.scale_corrections");
+  }
+}
+
+void Slam::ApplyPendingLocked() {
+  for (const auto& sim : pending_) ApplySimilarityLocked(sim);
+  pending_.clear();
+}
+
+void Slam::ApplySimilarityLocked(const MapSimilarity& sim) {
+  tracker_->ApplySimilarity(sim.scale, sim.new_from_old);
+  for (auto& r : records_) r.cam_from_reference.translation() *= sim.scale;
+}
+
+bool Slam::AddTelemetry(const Telemetry& telemetry, std::string* why) {
+  std::string reason;
+  if (!aligner_->Add(telemetry, &reason)) {
+    counters_.Add("rejected.telemetry");
+    if (why) *why = reason;
+    return false;
+  }
+  return true;
+}
+
+bool Slam::Validate(const cv::Mat& image, int64_t utime_us, std::string* why) {
+  auto reject = [&](const char* counter, std::string reason) {
+    counters_.Add(std::string("rejected.image.") + counter);
+    *why = std::move(reason);
+    return false;
+  };
+  if (image.empty()) return reject("empty", "empty image");
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    return reject("type", "image type must be 8-bit with 1 or 3 channels");
+  }
+  if (image.cols != options_.camera.width || image.rows != options_.camera.height) {
+    return reject("size", "image is " + std::to_string(image.cols) + "x" +
+                              std::to_string(image.rows) + ", camera is " +
+                              std::to_string(options_.camera.width) + "x" +
+                              std::to_string(options_.camera.height));
+  }
+  if (utime_us <= last_utime_us_) {
+    return reject("time", "image time " + std::to_string(utime_us) +
+                              " us not after the previous " + std::to_string(last_utime_us_));
+  }
+  return true;
+}
+
+FeaturesPtr Slam::Extract(const cv::Mat& image, bool initializing) {
+  cv::Mat gray = image;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, gray, options_.camera.colour == "rgb" ? cv::COLOR_RGB2GRAY
+                                                              : cv::COLOR_BGR2GRAY);
+  }
+  OrbExtractor& ex = initializing ? *init_extractor_ : *extractor_;
+  std::vector<cv::KeyPoint> kps, undistorted;
+  cv::Mat desc;
+  std::string error;
+  if (!ex.Extract(gray, &kps, &desc, &error)) return nullptr;
+  camera_->UndistortKeyPoints(kps, &undistorted);
+  return std::make_shared<Features>(std::move(undistorted), std::move(desc), ex.scale_levels(),
+                                    camera_->intrinsics(), camera_->undistorted_bounds());
+}
+
+TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::lock_guard<std::mutex> api(track_mutex_);
+  TrackResult r;
+  r.utime_us = utime_us;
+  r.reset_counter = reset_counter_;
+  if (!Validate(image, utime_us, &r.reject_reason)) return r;
+  r.accepted = true;
+  last_utime_us_ = utime_us;
+  r.frame_index = frame_count_++;
+  if (!enabled_) {
+    r.state = TrackingState::kDisabled;
+    return r;
+  }
+  FeaturesPtr features = Extract(image, !initialized_);
+  r.timings.extract_ms = MsSince(t0);
+  if (!features) {
+    r.accepted = false;
+    r.reject_reason = "feature extraction failed";
+    counters_.Add("rejected.image.extraction");
+    return r;
+  }
+  r.num_keypoints = features->size();
+  const auto t1 = std::chrono::steady_clock::now();
+  Frame frame(FrameId(r.frame_index), utime_us, features);
+  KeyFrameId new_kf;
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    ApplyPendingLocked();
+    if (!initialized_) {
+      r.state = TrackingState::kInitializing;
+      if (auto init = initializer_->Add(frame)) {
+        if (CreateInitialMap(*init, &frame)) {
+          initialized_ = true;
+          r.initialized_now = true;
+          r.state = TrackingState::kOk;
+          r.tracked_features = frame.NumTracked();
+          r.method = "init";
+          new_kf = tracker_->reference_keyframe();
+        }
+      }
+    } else {
+      const TrackOutcome outcome = tracker_->Track(&frame);
+      if (outcome == TrackOutcome::kLost) {
+        r.state = TrackingState::kLost;
+        counters_.Add("tracking.lost_frames");
+        if (map_->NumKeyFrames() <= options_.reset_if_lost_keyframes) {
+          counters_.Add("tracking.early_resets");
+          ResetLocked();
+        }
+      } else {
+        r.state = outcome == TrackOutcome::kRelocalized ? TrackingState::kRelocalized
+                                                         : TrackingState::kOk;
+        if (outcome == TrackOutcome::kRelocalized) {
+          ++reset_counter_;
+          counters_.Add("tracking.relocalizations");
+        }
+        r.tracked_features = tracker_->last_inliers();
+        r.method = tracker_->last_method();
+        const bool idle = !queue_ || (queue_->size() == 0 && !mapper_busy_);
+        if (tracker_->NeedKeyFrame(frame, idle)) {
+          new_kf = tracker_->InsertKeyFrame(&frame);
+        } else if (!idle && tracker_->NeedKeyFrame(frame, true)) {
+          abort_ba_ = true;  // ORB-SLAM: interrupt the BA so that the mapper gets ready
+        }
+      }
+    }
+    if (frame.cam_from_world && r.state != TrackingState::kLost &&
+        r.state != TrackingState::kInitializing) {
+      r.pose_valid = true;
+      r.world_from_camera = frame.cam_from_world->inverse();
+      const KeyFrame* ref = map_->keyframe(frame.reference_keyframe);
+      if (ref) {
+        records_.push_back({utime_us, ref->id, *frame.cam_from_world * ref->cam_from_world.inverse()});
+      }
+    }
+    metric_ = aligner_->aligned();
+    r.frame = world_frame();
+    last_state_ = r.state;
+    last_track_utime_us_ = utime_us;
+    if (r.pose_valid) {
+      last_world_from_camera_ = r.world_from_camera;
+    } else {
+      last_world_from_camera_.reset();
+    }
+  }
+  r.timings.track_ms = MsSince(t1);
+  if (new_kf.valid()) {
+    r.new_keyframe = true;
+    if (queue_) {
+      queue_->Push(new_kf);
+    } else {
+      const auto t2 = std::chrono::steady_clock::now();
+      mapper_->Process(new_kf, nullptr, &map_epoch_);
+      AfterKeyFrame(new_kf);
+      r.timings.mapping_ms = MsSince(t2);
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    r.num_keyframes = map_->NumKeyFrames();
+    r.num_map_points = map_->NumPoints();
+  }
+  r.reset_counter = reset_counter_;
+  r.timings.total_ms = MsSince(t0);
+  return r;
+}
+
+bool Slam::CreateInitialMap(const InitialTwoView& init, Frame* current) {
+  // Caller holds the map lock.
+  auto kf1 = std::make_unique<KeyFrame>();
+  kf1->frame_id = init.reference.id;
+  kf1->utime_us = init.reference.utime_us;
+  kf1->features = init.reference.features;
+  kf1->cam_from_world = Eigen::Isometry3d::Identity();
+  auto kf2 = std::make_unique<KeyFrame>();
+  kf2->frame_id = current->id;
+  kf2->utime_us = current->utime_us;
+  kf2->features = current->features;
+  kf2->cam_from_world = init.cam2_from_cam1;
+  const KeyFrameId id1 = map_->AddKeyFrame(std::move(kf1));
+  const KeyFrameId id2 = map_->AddKeyFrame(std::move(kf2));
+  std::vector<MapPointId> created;
+  for (const auto& m : init.matches) {
+    const MapPointId mp = map_->AddMapPoint(m.point_in_cam1, id1);
+    map_->AddObservation(id1, m.index1, mp);
+    map_->AddObservation(id2, m.index2, mp);
+    map_->UpdatePoint(mp);
+    created.push_back(mp);
+  }
+  map_->UpdateConnections(id1);
+  map_->UpdateConnections(id2);
+  // Global BA on the two keyframes (ORB-SLAM: 20 iterations). It locks the map itself.
+  map_->mutex().unlock();
+  const bool ba_ok = mapper_->GlobalBundleAdjust(20);
+  map_->mutex().lock();
+  // Median depth of keyframe 1 -> 1; enough points must survive.
+  const KeyFrame* k1 = map_->keyframe(id1);
+  std::vector<double> depths;
+  for (MapPointId id : k1->points) {
+    if (const MapPoint* mp = map_->point(id)) depths.push_back((k1->cam_from_world * mp->position_in_world).z());
+  }
+  if (!ba_ok || depths.size() < static_cast<std::size_t>(options_.init.min_map_points) ||
+      map_->keyframe(id2)->NumPoints() < options_.init.min_map_points) {
+    counters_.Add("init.rejected_maps");
+    map_->Clear();
+    return false;
+  }
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double median = depths[depths.size() / 2];
+  if (median <= 0) {
+    map_->Clear();
+    return false;
+  }
+  map_->Transform(1.0 / median, Eigen::Isometry3d::Identity());
+  if (aligner_->Align(map_.get())) counters_.Add("world.aligned");
+  for (MapPointId id : map_->PointIds()) {
+    map_->UpdateNormalAndDepth(id);
+    mapper_->AddRecent(id);
+  }
+  // The current frame tracks the points of keyframe 2.
+  const KeyFrame* k2 = map_->keyframe(id2);
+  current->cam_from_world = k2->cam_from_world;
+  current->points = k2->points;
+  std::fill(current->outlier.begin(), current->outlier.end(), false);
+  current->reference_keyframe = id2;
+  tracker_->Start(*current, id2);
+  records_.push_back({map_->keyframe(id1)->utime_us, id1, Eigen::Isometry3d::Identity()});
+  counters_.Add("init.maps");
+  return true;
+}
+
+void Slam::ResetLocked() {
+  // Caller holds track_mutex_ and the map mutex.
+  if (queue_) {
+    map_->mutex().unlock();
+    StopMapper();
+    map_->mutex().lock();
+  }
+  map_->Clear();
+  records_.clear();
+  pending_.clear();
+  ++map_epoch_;
+  initializer_->Reset();
+  mapper_->Reset();
+  aligner_->Reset();
+  metric_ = false;
+  tracker_ = std::make_unique<Tracker>(options_.tracking, options_.matcher, map_.get());
+  initialized_ = false;
+  ++reset_counter_;
+  counters_.Add("resets");
+  if (options_.threading == "async") StartMapper();
+}
+
+void Slam::Reset() {
+  std::lock_guard<std::mutex> api(track_mutex_);
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  ResetLocked();
+  last_state_ = TrackingState::kInitializing;
+  last_world_from_camera_.reset();
+}
+
+void Slam::SetEnabled(bool enabled) { enabled_ = enabled; }
+
+void Slam::Reconfigure(const SlamOptions& options) {
+  options.Check();
+  std::lock_guard<std::mutex> api(track_mutex_);
+  StopMapper();
+  const int resets = reset_counter_ + 1;
+  Build(options);
+  reset_counter_ = resets;
+  last_utime_us_ = INT64_MIN;
+  counters_.Add("reconfigurations");
+}
+
+SlamOptions Slam::options() const {
+  std::lock_guard<std::mutex> api(track_mutex_);
+  return options_;
+}
+
+std::shared_ptr<const MapSnapshot> Slam::Snapshot() const {
+  auto s = std::make_shared<MapSnapshot>();
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  s->utime_us = last_track_utime_us_;
+  s->state = last_state_;
+  s->frame = metric_ ? WorldFrame::kWorldMetric : WorldFrame::kFirstCameraUpToScale;
+  s->reset_counter = reset_counter_;
+  s->has_camera = last_world_from_camera_.has_value();
+  if (last_world_from_camera_) s->world_from_camera = *last_world_from_camera_;
+  for (KeyFrameId id : map_->KeyFrameIds()) {
+    const KeyFrame* kf = map_->keyframe(id);
+    s->keyframes.push_back({id.value, kf->utime_us, kf->cam_from_world.inverse(), kf->parent.value});
+    for (const auto& [other, w] : kf->covisibility) {
+      if (id < other) s->covisibility.emplace_back(id.value, other.value);
+    }
+  }
+  s->points.reserve(map_->NumPoints());
+  for (const auto& [id, mp] : map_->points()) s->points.push_back(mp->position_in_world.cast<float>());
+  return s;
+}
+
+std::vector<TrajectoryEntry> Slam::Trajectory() const {
+  std::vector<TrajectoryEntry> out;
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  for (const auto& r : records_) {
+    Eigen::Isometry3d ref;
+    if (!map_->ResolveCamFromWorld(r.reference, &ref)) continue;
+    out.push_back({r.utime_us, (r.cam_from_reference * ref).inverse(), reset_counter_});
+  }
+  return out;
+}
+
+std::vector<TrajectoryEntry> Slam::KeyFrameTrajectory() const {
+  std::vector<TrajectoryEntry> out;
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  for (KeyFrameId id : map_->KeyFrameIds()) {
+    const KeyFrame* kf = map_->keyframe(id);
+    out.push_back({kf->utime_us, kf->cam_from_world.inverse(), reset_counter_});
+  }
+  return out;
+}
+
+}  // namespace evp::slam

@@ -1,0 +1,142 @@
+#include "evp/slam/system/world_alignment.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace evp::slam {
+namespace {
+constexpr std::size_t kMaxSamples = 20000;
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+WorldAligner::WorldAligner(const WorldOptions& options) { Configure(options); }
+
+void WorldAligner::Configure(const WorldOptions& options) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  options_ = options;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) body_from_camera_(r, c) = options.body_from_camera[3 * r + c];
+  }
+  aligned_ = false;
+}
+
+bool WorldAligner::Add(const Telemetry& t, std::string* why) {
+  auto reject = [&](const char* reason) {
+    if (why) *why = reason;
+    return false;
+  };
+  if (t.attitude_valid) {
+    const auto& q = t.world_from_body;
+    if (!std::isfinite(q.w()) || !std::isfinite(q.x()) || !std::isfinite(q.y()) ||
+        !std::isfinite(q.z())) {
+      return reject("attitude not finite");
+    }
+    if (std::abs(q.norm() - 1.0) > 1e-3) return reject("attitude not a unit quaternion");
+  }
+  if (std::isinf(t.range_m) || std::isinf(t.baro_altitude_m)) return reject("height infinite");
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!samples_.empty() && t.utime_us <= samples_.back().utime_us) {
+    return reject("telemetry time not increasing");
+  }
+  samples_.push_back(t);
+  if (samples_.size() > kMaxSamples) samples_.pop_front();
+  return true;
+}
+
+std::optional<Telemetry> WorldAligner::At(int64_t utime_us) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (samples_.empty()) return std::nullopt;
+  auto it = std::lower_bound(samples_.begin(), samples_.end(), utime_us,
+                             [](const Telemetry& s, int64_t u) { return s.utime_us < u; });
+  const Telemetry* best = nullptr;
+  int64_t best_dt = INT64_MAX;
+  for (auto c : {it, it == samples_.begin() ? it : it - 1}) {
+    if (c == samples_.end()) continue;
+    const int64_t dt = std::llabs(c->utime_us - utime_us);
+    if (dt < best_dt) {
+      best_dt = dt;
+      best = &*c;
+    }
+  }
+  if (!best || best_dt > options_.max_telemetry_age_s * 1e6) return std::nullopt;
+  return *best;
+}
+
+std::optional<double> WorldAligner::HeightAt(int64_t utime_us) const {
+  const auto t = At(utime_us);
+  if (!t) return std::nullopt;
+  double h = std::numeric_limits<double>::quiet_NaN();
+  if (std::isfinite(t->range_m) && t->range_m > 0 && t->range_m <= options_.max_range_m) {
+    // Range along body -z; vertical component with the attitude.
+    const double cos_tilt = t->attitude_valid ? t->world_from_body.toRotationMatrix()(2, 2) : 1.0;
+    h = t->range_m * cos_tilt;
+  } else if (options_.use_baro && std::isfinite(t->baro_altitude_m)) {
+    h = t->baro_altitude_m;
+  }
+  if (!std::isfinite(h) || h < options_.min_height_m) return std::nullopt;
+  return h;
+}
+
+std::optional<MapSimilarity> WorldAligner::Align(Map* map) {
+  if (!options_.use_telemetry || aligned_) return std::nullopt;
+  const KeyFrame* root = map->keyframe(map->root());
+  if (!root) return std::nullopt;
+  const auto t = At(root->utime_us);
+  const auto h = HeightAt(root->utime_us);
+  if (!t || !t->attitude_valid || !h) return std::nullopt;
+  // world_from_cam of the root camera, which is the map origin.
+  const Eigen::Matrix3d world_from_map =
+      t->world_from_body.toRotationMatrix() * body_from_camera_ * root->cam_from_world.linear();
+  const Eigen::Vector3d c = root->CenterInWorld();
+  // Ground plane of the initial map: the points below the camera, height by the median.
+  std::vector<double> below;
+  for (const auto& [id, mp] : map->points()) {
+    const double dz = (world_from_map * (mp->position_in_world - c)).z();
+    if (dz < 0) below.push_back(-dz);
+  }
+  if (below.size() < 10) return std::nullopt;
+  const double height_map = Median(below);
+  if (height_map <= 0) return std::nullopt;
+  MapSimilarity sim;
+  sim.scale = *h / height_map;
+  sim.new_from_old.linear() = world_from_map;
+  sim.new_from_old.translation() = -sim.scale * (world_from_map * c);
+  map->Transform(sim.scale, sim.new_from_old);
+  aligned_ = true;
+  return sim;
+}
+
+std::optional<MapSimilarity> WorldAligner::CorrectDrift(Map* map, KeyFrameId kf_id) {
+  if (!aligned_ || !options_.correct_scale_drift) return std::nullopt;
+  const KeyFrame* kf = map->keyframe(kf_id);
+  if (!kf) return std::nullopt;
+  const auto h = HeightAt(kf->utime_us);
+  if (!h) return std::nullopt;
+  const Eigen::Vector3d c = kf->CenterInWorld();
+  std::vector<double> below;
+  for (MapPointId id : kf->points) {
+    const MapPoint* mp = map->point(id);
+    if (mp && mp->position_in_world.z() < c.z()) below.push_back(c.z() - mp->position_in_world.z());
+  }
+  if (static_cast<int>(below.size()) < options_.drift_min_points) return std::nullopt;
+  const double estimated = Median(below);
+  if (estimated <= 0) return std::nullopt;
+  const double ratio = *h / estimated;
+  if (std::abs(ratio - 1.0) < options_.drift_min_error) return std::nullopt;
+  MapSimilarity sim;
+  sim.scale = std::exp(options_.drift_gain * std::log(ratio));
+  // Scale about the keyframe's centre: x' = c + s (x - c).
+  sim.new_from_old.translation() = c - sim.scale * c;
+  map->Transform(sim.scale, sim.new_from_old);
+  return sim;
+}
+
+void WorldAligner::Reset() {
+  aligned_ = false;
+}
+
+}  // namespace evp::slam
