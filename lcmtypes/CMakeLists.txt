@@ -25,7 +25,7 @@ add_custom_target(evp_lcmtypes_cpp ALL DEPENDS ${CPP_OUT})
 
 add_library(evp_lcmtypes INTERFACE)
 add_dependencies(evp_lcmtypes evp_lcmtypes_cpp)
-target_include_directories(evp_lcmtypes INTERFACE ${GEN_DIR}/include)
+target_include_directories(evp_lcmtypes SYSTEM INTERFACE ${GEN_DIR}/include)
 target_link_libraries(evp_lcmtypes INTERFACE PkgConfig::LCM)
 
 if(Java_JAVAC_EXECUTABLE AND Java_JAR_EXECUTABLE)

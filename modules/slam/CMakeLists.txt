@@ -4,6 +4,11 @@ file(GLOB_RECURSE EVP_SLAM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}
 evp_add_library(evp_slam SOURCES ${EVP_SLAM_SOURCES}
   LINKS evp_common Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres Threads::Threads)
 
+# The LCM node and evp-slam (needs the transport module).
+if(TARGET evp_transport)
+  add_subdirectory(node)
+endif()
+
 # The offline runner: a small library (so tests can run it) and a thin main.
 if(TARGET evp_camera)
   add_library(evp_slam_runner STATIC apps/slam_runner.cc)

@@ -9,3 +9,8 @@ endforeach()
 if(TARGET slam_system)
   target_link_libraries(slam_system PRIVATE evp_render)
 endif()
+
+# The node's tests (evp-slam on memq://).
+if(TARGET evp_slam_node AND TARGET evp_render)
+  add_subdirectory(node)
+endif()

@@ -17,6 +17,14 @@ void ProceduralTextureOptions::Check() const {
   EVP_CONFIG_CHECK(row_contrast >= 0.0 && row_contrast <= 1.0,
                    "procedural.row_contrast must be in [0, 1]");
   EVP_CONFIG_CHECK(std::isfinite(row_angle_deg), "procedural.row_angle_deg must be finite");
+  EVP_CONFIG_CHECK(noise_contrast_dn >= 0.0 && noise_contrast_dn <= 100.0,
+                   "procedural.noise_contrast_dn must be in [0, 100]");
+  EVP_CONFIG_CHECK(clutter_per_kpx2 >= 0.0 && clutter_per_kpx2 <= 50.0,
+                   "procedural.clutter_per_kpx2 must be in [0, 50]");
+  EVP_CONFIG_CHECK(clutter_contrast_dn >= 0.0 && clutter_contrast_dn <= 127.0,
+                   "procedural.clutter_contrast_dn must be in [0, 127]");
+  EVP_CONFIG_CHECK(clutter_max_radius_px >= 1.0 && clutter_max_radius_px <= 64.0,
+                   "procedural.clutter_max_radius_px must be in [1, 64]");
 }
 
 namespace {
@@ -74,8 +82,32 @@ cv::Mat MakeProceduralTexture(const ProceduralTextureOptions& o, bool color) {
     }
   }
   const float c = static_cast<float>(o.row_contrast);
-  cv::Mat luminance = soil * (1.0f - c) * 0.5f + rows * c;  // about [-0.5, 0.5] + [0, c]
-  luminance = luminance * 150.0f + (128.0f - 40.0f * c);
+  // Soil noise normalised to the requested contrast (averaging octaves shrinks its spread).
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(soil, mean, stddev);
+  const double scale = stddev[0] > 1e-9 ? o.noise_contrast_dn / stddev[0] : 0.0;
+  cv::Mat luminance = (soil - mean[0]) * scale * (1.0 - c) + rows * (150.0f * c);
+  luminance += 128.0f - 40.0f * c;
+  // Clutter: small dark and bright blobs (stones, weeds, clods) give the corners a real field
+  // has at the scale a camera at a few metres resolves.
+  const int blobs = static_cast<int>(o.clutter_per_kpx2 * n * static_cast<double>(n) / 1000.0);
+  for (int k = 0; k < blobs; ++k) {
+    const cv::Point2f centre(rng.uniform(0.0f, static_cast<float>(n)),
+                             rng.uniform(0.0f, static_cast<float>(n)));
+    const float rx = rng.uniform(1.0f, static_cast<float>(o.clutter_max_radius_px));
+    const float ry = rng.uniform(1.0f, static_cast<float>(o.clutter_max_radius_px));
+    const double value = rng.uniform(-o.clutter_contrast_dn, o.clutter_contrast_dn);
+    const cv::RotatedRect blob(centre, cv::Size2f(2 * rx, 2 * ry), rng.uniform(0.0f, 180.0f));
+    const cv::Rect box = blob.boundingRect() & cv::Rect(0, 0, n, n);
+    if (box.empty()) continue;
+    cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
+    cv::ellipse(mask, cv::RotatedRect(centre - cv::Point2f(box.tl()), blob.size, blob.angle),
+                cv::Scalar(255), cv::FILLED, cv::LINE_AA);
+    cv::Mat patch = luminance(box);
+    cv::Mat add(box.size(), CV_32F, cv::Scalar(value));
+    cv::add(patch, add, patch, mask);
+  }
+  cv::GaussianBlur(luminance, luminance, cv::Size(0, 0), 0.6);
 
   cv::Mat out;
   if (!color) {

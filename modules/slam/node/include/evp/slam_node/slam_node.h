@@ -1,0 +1,121 @@
+#pragma once
+/// The SLAM process: IMAGE and TELEMETRY in, POSE (one per image), SLAM_STATUS (one per
+/// image), SLAM_MAP (about 1 Hz) and STATUS out; obeys MISSION_CMD.
+///
+///   transport::Bus bus(options.transport);
+///   SlamNode node(options, &bus);
+///   node.Run(InstallShutdownHandlers());   // returns when stop is requested
+///
+/// Threads: the LCM thread (Bus::SpinUntil) only decodes messages and queues them; the
+/// tracking thread owns the Slam system: it pops images from a bounded drop-oldest queue
+/// (capacity `image_queue_capacity`: when tracking falls behind, the oldest waiting images are
+/// dropped, counted as "images_dropped" and reported, so latency stays bounded), applies queued
+/// mission commands between images, tracks, and publishes.
+///
+/// MISSION_CMD handled here (each acknowledged in STATUS, accepted or refused with a reason):
+/// CONFIGURE with has_slam and/or has_camera (SLAM and camera parameters; the map is reset),
+/// ENABLE_ESTIMATION / DISABLE_ESTIMATION, RESET_SLAM. Other types are the drone's business and
+/// are ignored.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "evp/common/bounded_queue.h"
+#include "evp/common/options.h"
+#include "evp/common/stop_token.h"
+#include "evp/image_t.hpp"
+#include "evp/mission_cmd_t.hpp"
+#include "evp/slam/system/slam.h"
+#include "evp/telemetry_t.hpp"
+#include "evp/transport/bus.h"
+#include "evp/transport/status_reporter.h"
+
+namespace evp::slam_node {
+
+/// Everything evp-slam reads from its YAML file (besides the SLAM settings file).
+struct SlamNodeOptions {
+  /// SLAM settings: an EVP SLAM YAML file or an ORB-SLAM2/3 settings file; "" = defaults.
+  std::string settings = "";
+  /// Local mapping: "async" (its own thread, the production setting) or "sync" (inline).
+  std::string threading = "async";
+  /// Images waiting for the tracker; beyond this the oldest is dropped.
+  int image_queue_capacity = 2;
+  /// SLAM_MAP publication period, s.
+  double map_period_s = 1.0;
+  /// Map points sent in SLAM_MAP at most (a uniform sample of the map).
+  int map_max_points = 4000;
+  /// Position estimation on at start (MISSION_CMD toggles it).
+  bool start_enabled = true;
+  /// node_status_t period, s.
+  double status_period_s = 1.0;
+  std::string node_name = "evp-slam";
+  transport::TransportOptions transport;
+
+  template <class V>
+  void Fields(V& v) {
+    v("settings", settings, "path");
+    v("threading", threading, "async | sync");
+    v("image_queue_capacity", image_queue_capacity, "images");
+    v("map_period_s", map_period_s, "s");
+    v("map_max_points", map_max_points, "points");
+    v("start_enabled", start_enabled, "");
+    v("status_period_s", status_period_s, "s");
+    v("node_name", node_name, "");
+    v("transport", transport, "");
+  }
+  void Check() const;
+};
+
+/// Maps the SLAM and camera parts of a CONFIGURE command onto `options`. Returns the reason if
+/// a value is out of range or not finite (options then unchanged).
+std::optional<std::string> ApplyConfigure(const evp::mission_cmd_t& cmd, slam::SlamOptions* options);
+
+/// Converts TELEMETRY to the SLAM's telemetry sample.
+slam::Telemetry ToSlamTelemetry(const evp::telemetry_t& msg);
+
+/// Builds the POSE message for one tracking result.
+evp::pose_t MakePose(const slam::TrackResult& r, const evp::image_t& image, int64_t seq,
+                     float processing_ms);
+
+/// See the file comment.
+class SlamNode {
+ public:
+  SlamNode(const SlamNodeOptions& options, const slam::SlamOptions& slam_options,
+           transport::Bus* bus);
+  ~SlamNode();
+
+  /// Spins LCM and tracks until `stop`; then joins its threads. Call once.
+  void Run(const StopToken& stop);
+
+  const Counters& counters() { return status_.counters(); }
+
+ private:
+  struct QueuedImage {
+    std::shared_ptr<const evp::image_t> msg;
+    int64_t arrival_us;  // monotonic
+  };
+  void OnImage(const evp::image_t& msg);
+  void OnCommand(const evp::mission_cmd_t& cmd);
+  void TrackLoop(const StopToken& stop);
+  void HandleCommand(const evp::mission_cmd_t& cmd);
+  void ProcessImage(const QueuedImage& item);
+  void PublishMap();
+
+  SlamNodeOptions options_;
+  slam::SlamOptions slam_options_;  // tracking thread only
+  transport::Bus* bus_;
+  transport::StatusReporter status_;
+  std::unique_ptr<slam::Slam> slam_;
+  BoundedQueue<QueuedImage> images_;
+  BoundedQueue<evp::mission_cmd_t> commands_;
+  int64_t pose_seq_ = 0;
+  int64_t status_seq_ = 0;
+  int64_t map_seq_ = 0;
+  int64_t last_map_us_ = 0;
+  int64_t images_received_ = 0;  // LCM thread
+  double last_mapping_ms_ = 0;
+};
+
+}  // namespace evp::slam_node
