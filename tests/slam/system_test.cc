@@ -4,6 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+
 #include "ate_util.h"
 #include "rendered_flight.h"
 
@@ -108,6 +112,16 @@ TEST_F(SystemTest, AsyncMappingTracksToo) {
   EXPECT_GE(r.tracked_after_init, 0.9 * r.frames_after_init);
   const auto ate = test::AteSim3(r.est, r.truth);
   EXPECT_LT(ate.rmse_m, 0.03 * test::PathLength(r.truth));
+  // Goal: 640x380, 1000 features, local mapping running: median tracking <= 12 ms.
+  std::vector<double> ms;
+  for (const auto& t : r.results) {
+    if (t.state == TrackingState::kOk) ms.push_back(t.timings.extract_ms + t.timings.track_ms);
+  }
+  ASSERT_FALSE(ms.empty());
+  std::sort(ms.begin(), ms.end());
+  std::printf("async 640x380 1000 features: median tracking %.1f ms, p95 %.1f ms over %zu frames\n",
+              ms[ms.size() / 2], ms[ms.size() * 95 / 100], ms.size());
+  EXPECT_LE(ms[ms.size() / 2], 12.0);
 }
 
 TEST_F(SystemTest, SyncModeIsDeterministic) {
