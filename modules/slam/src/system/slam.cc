@@ -220,11 +220,15 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
       if (outcome == TrackOutcome::kLost) {
         r.state = TrackingState::kLost;
         counters_.Add("tracking.lost_frames");
-        if (map_->NumKeyFrames() <= options_.reset_if_lost_keyframes) {
+        ++lost_frames_;
+        if (map_->NumKeyFrames() <= options_.reset_if_lost_keyframes ||
+            (options_.reset_after_lost_frames > 0 &&
+             lost_frames_ >= options_.reset_after_lost_frames)) {
           counters_.Add("tracking.early_resets");
           ResetLocked();
         }
       } else {
+        lost_frames_ = 0;
         r.state = outcome == TrackOutcome::kRelocalized ? TrackingState::kRelocalized
                                                          : TrackingState::kOk;
         if (outcome == TrackOutcome::kRelocalized) {
@@ -363,6 +367,7 @@ void Slam::ResetLocked() {
   metric_ = false;
   tracker_ = std::make_unique<Tracker>(options_.tracking, options_.matcher, map_.get());
   initialized_ = false;
+  lost_frames_ = 0;
   ++reset_counter_;
   counters_.Add("resets");
   if (options_.threading == "async") StartMapper();

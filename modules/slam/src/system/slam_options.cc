@@ -35,6 +35,7 @@ void SlamOptions::Check() const {
   EVP_CONFIG_CHECK(keyframe_queue_capacity >= 1, "keyframe_queue_capacity >= 1");
   EVP_CONFIG_CHECK(covisibility_min_shared >= 1, "covisibility_min_shared >= 1");
   EVP_CONFIG_CHECK(reset_if_lost_keyframes >= 0, "reset_if_lost_keyframes >= 0");
+  EVP_CONFIG_CHECK(reset_after_lost_frames >= 0, "reset_after_lost_frames >= 0");
 }
 
 }  // namespace evp::slam

@@ -182,6 +182,7 @@ class Slam {
   bool initialized_ = false;
   int64_t last_utime_us_ = INT64_MIN;
   int64_t frame_count_ = 0;
+  int lost_frames_ = 0;  // consecutive lost frames
   std::atomic<int> reset_counter_{0};
   std::atomic<bool> enabled_{true};
   std::vector<FrameRecord> records_;  // guarded by the map mutex

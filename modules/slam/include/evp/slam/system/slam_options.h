@@ -58,6 +58,7 @@ struct SlamOptions {
   int keyframe_queue_capacity = 3;  ///< async: keyframes waiting for the mapper
   int covisibility_min_shared = 15; ///< points two keyframes share for a covisibility edge
   int reset_if_lost_keyframes = 5;  ///< lost with at most this many keyframes: start over
+  int reset_after_lost_frames = 30;  ///< lost (relocalisation failing) this many frames in a row: start over; 0 = never
 
   template <class V>
   void Fields(V& v) {
@@ -73,6 +74,7 @@ struct SlamOptions {
     v("keyframe_queue_capacity", keyframe_queue_capacity, "keyframes");
     v("covisibility_min_shared", covisibility_min_shared, "points");
     v("reset_if_lost_keyframes", reset_if_lost_keyframes, "keyframes");
+    v("reset_after_lost_frames", reset_after_lost_frames, "frames, 0 = never");
   }
   /// Checks every part; throws evp::ConfigError.
   void Check() const;
