@@ -20,3 +20,10 @@ evp_add_library(evp_camera_node
   LINKS evp_camera evp_transport)
 
 evp_add_app(evp-camera SOURCES apps/evp_camera_main.cc LINKS evp_camera_node)
+
+# evp_camera_gt: the simulated camera driven by the simulator's GROUND_TRUTH poses (closed loop).
+if(TARGET evp_render)
+  evp_add_library(evp_camera_gt SOURCES src/ground_truth_camera.cc LINKS evp_camera evp_render)
+  target_link_libraries(evp-camera PRIVATE evp_camera_gt)
+  target_compile_definitions(evp-camera PRIVATE EVP_CAMERA_HAS_GT)
+endif()

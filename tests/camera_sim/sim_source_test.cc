@@ -1,5 +1,5 @@
 // The simulated camera: frame grid in simulation time, interpolation, skipping when behind.
-#include "evp/camera/sim_source.h"
+#include "evp/camera/ground_truth_camera.h"
 
 #include <gtest/gtest.h>
 
@@ -17,8 +17,8 @@ Eigen::Isometry3d Downward(double x, double y, double z) {
   return p;
 }
 
-SimSourceOptions Options() {
-  SimSourceOptions o;
+GroundTruthCameraOptions Options() {
+  GroundTruthCameraOptions o;
   o.ground.width_m = 100.0;  // procedural texture (no image_path)
   o.render.noise_sigma = 0.0;
   o.gain_walk_sigma = 0.0;
@@ -36,9 +36,9 @@ TEST(PoseFeed, InterpolatesAndRejectsOldSamples) {
   EXPECT_NEAR(feed.At(5000)->translation().x(), 1.0, 1e-12);  // clamped
 }
 
-TEST(SimSource, FramesOnTheGridOfSimulationTime) {
+TEST(GroundTruthCamera, FramesOnTheGridOfSimulationTime) {
   auto feed = std::make_shared<PoseFeed>();
-  SimSource source(Options(), feed);
+  GroundTruthCamera source(Options(), feed);
   // The simulator publishes at 200 Hz; the camera runs at 30 Hz of simulation time.
   std::thread sim([&] {
     for (int i = 0; i <= 200; ++i) {
@@ -63,9 +63,9 @@ TEST(SimSource, FramesOnTheGridOfSimulationTime) {
   }
 }
 
-TEST(SimSource, ClosedFeedEndsAndSilenceIsASkip) {
+TEST(GroundTruthCamera, ClosedFeedEndsAndSilenceIsASkip) {
   auto feed = std::make_shared<PoseFeed>();
-  SimSource source(Options(), feed);
+  GroundTruthCamera source(Options(), feed);
   SourceFrame f;
   std::string why;
   EXPECT_EQ(source.Next(&f, &why), SourceStatus::kSkip);
@@ -74,13 +74,13 @@ TEST(SimSource, ClosedFeedEndsAndSilenceIsASkip) {
   EXPECT_EQ(source.Next(&f, &why), SourceStatus::kEnd);
 }
 
-TEST(SimSource, BadOptionsAreConfigErrors) {
-  SimSourceOptions o = Options();
+TEST(GroundTruthCamera, BadOptionsAreConfigErrors) {
+  GroundTruthCameraOptions o = Options();
   o.fps = 0;
-  EXPECT_THROW(SimSource(o, std::make_shared<PoseFeed>()), ConfigError);
+  EXPECT_THROW(GroundTruthCamera(o, std::make_shared<PoseFeed>()), ConfigError);
   o = Options();
   o.exposure_s = 0.5;
-  EXPECT_THROW(SimSource(o, std::make_shared<PoseFeed>()), ConfigError);
+  EXPECT_THROW(GroundTruthCamera(o, std::make_shared<PoseFeed>()), ConfigError);
 }
 
 }  // namespace

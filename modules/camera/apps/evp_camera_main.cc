@@ -2,9 +2,14 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <thread>
 #include <string>
 
 #include "evp/camera/camera_node.h"
+#ifdef EVP_CAMERA_HAS_GT
+#include "evp/body_state_t.hpp"
+#include "evp/camera/ground_truth_camera.h"
+#endif
 #include "evp/common/log.h"
 #include "evp/common/options.h"
 #include "evp/common/time.h"
@@ -110,19 +115,48 @@ int main(int argc, char** argv) {
   std::cout << "# evp-camera effective config\n" << OptionsToYaml(options) << "\n" << std::flush;
   if (print_only) return 0;
 
-  std::unique_ptr<camera::ImageSource> source;
-  try {
-    source = camera::OpenImageSource(options.source);
-  } catch (const std::exception& e) {
-    std::cerr << "evp-camera: cannot open the source: " << e.what() << "\n";
-    return 3;
-  }
   std::unique_ptr<transport::Bus> bus;
   try {
     bus = std::make_unique<transport::Bus>(options.transport);
   } catch (const std::exception& e) {
     std::cerr << "evp-camera: " << e.what() << "\n";
     return 4;
+  }
+  std::unique_ptr<camera::ImageSource> source;
+  std::shared_ptr<camera::PoseFeed> feed;  // "ground_truth": the simulator's camera poses
+  try {
+    if (options.source.type == "ground_truth") {
+#ifdef EVP_CAMERA_HAS_GT
+      // The closed-loop simulated camera: source.path is a GroundTruthCameraOptions file; the
+      // images follow the simulator's true camera pose on GROUND_TRUTH (simulation time).
+      const auto gt = LoadOptionsFile<camera::GroundTruthCameraOptions>(options.source.path);
+      std::cout << "# ground-truth camera\n" << OptionsToYaml(gt) << "\n" << std::flush;
+      feed = std::make_shared<camera::PoseFeed>();
+      bus->Subscribe<evp::body_state_t>(
+          channels::kGroundTruth, [feed](const evp::body_state_t& m, const transport::RxInfo&) {
+            Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+            const double* q = m.camera_orientation_wxyz;
+            pose.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+            pose.translation() = Eigen::Vector3d(m.camera_position_m[0], m.camera_position_m[1],
+                                                 m.camera_position_m[2]);
+            feed->Push(m.header.utime, pose);
+          });
+      source = std::make_unique<camera::GroundTruthCamera>(gt, feed);
+      // Closing the feed on stop ends the source's wait for the simulator.
+      std::thread([stop, feed] {
+        while (!stop.WaitFor(std::chrono::milliseconds(200))) {
+        }
+        feed->Close();
+      }).detach();
+#else
+      throw camera::SourceError("source type 'ground_truth' needs modules/render in the build");
+#endif
+    } else {
+      source = camera::OpenImageSource(options.source);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "evp-camera: cannot open the source: " << e.what() << "\n";
+    return 3;
   }
   camera::CameraNode node(options, bus.get(), std::move(source));
   const int64_t t0 = MonotonicUs();

@@ -27,11 +27,11 @@ bool IsDevice(const std::string& p) {
 }  // namespace
 
 void SourceOptions::Check() const {
-  static const char* kTypes[] = {"auto", "folder", "kitti", "tum", "euroc", "video", "v4l2", "url", "sim"};
+  static const char* kTypes[] = {"auto", "folder", "kitti", "tum", "euroc", "video", "v4l2", "url", "sim", "ground_truth"};
   bool known = false;
   for (const char* t : kTypes) known = known || type == t;
   EVP_CONFIG_CHECK(known, "source.type '" + type +
-                              "' is not one of auto|folder|kitti|tum|euroc|video|v4l2|url|sim");
+                              "' is not one of auto|folder|kitti|tum|euroc|video|v4l2|url|sim|ground_truth");
   EVP_CONFIG_CHECK(!path.empty(), "source.path is empty");
   EVP_CONFIG_CHECK(folder_fps > 0, "source.folder_fps must be > 0");
   EVP_CONFIG_CHECK(device_width >= 0 && device_height >= 0 && device_fps >= 0,

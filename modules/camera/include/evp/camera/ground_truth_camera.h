@@ -2,11 +2,11 @@
 /// The simulated downward camera: renders the ground from the simulator's true camera pose.
 ///
 /// The simulator's poses reach a PoseFeed (evp-camera pushes every GROUND_TRUTH message into
-/// it); SimSource renders one image per 1/fps of simulation time, at the pose interpolated for
+/// it); GroundTruthCamera renders one image per 1/fps of simulation time, at the pose interpolated for
 /// the middle of the exposure, with motion blur over the exposure, a slowly drifting exposure
 /// gain and sensor noise (render::RenderOptions). The image time is the capture time in the
 /// simulator's clock, so images and ground truth share one time base. When the consumer falls
-/// behind, SimSource skips to the newest capture time instead of delivering stale images.
+/// behind, GroundTruthCamera skips to the newest capture time instead of delivering stale images.
 
 #include <Eigen/Geometry>
 
@@ -25,7 +25,7 @@
 
 namespace evp::camera {
 
-/// True camera poses over time, from any thread; read by SimSource. Thread-safe.
+/// True camera poses over time, from any thread; read by GroundTruthCamera. Thread-safe.
 class PoseFeed {
  public:
   explicit PoseFeed(std::size_t history = 256) : history_(history) {}
@@ -59,7 +59,7 @@ class PoseFeed {
 };
 
 /// The simulated camera's options.
-struct SimSourceOptions {
+struct GroundTruthCameraOptions {
   render::GroundOptions ground;   ///< the ground imagery and its size in metres
   render::RenderOptions render;   ///< intrinsics, image size (default 640x380), noise, blur
   double fps = 30.0;              ///< images per second of simulation time, Hz
@@ -85,16 +85,16 @@ struct SimSourceOptions {
 
 /// See the file comment. Next() blocks until the simulator has reached the next capture time
 /// (or the feed is closed: kEnd; or nothing arrives for wait_timeout_s: kSkip, "no ground truth").
-class SimSource : public ImageSource {
+class GroundTruthCamera : public ImageSource {
  public:
   /// Loads the ground (throws ConfigError on bad options).
-  SimSource(const SimSourceOptions& options, std::shared_ptr<PoseFeed> feed);
+  GroundTruthCamera(const GroundTruthCameraOptions& options, std::shared_ptr<PoseFeed> feed);
   SourceStatus Next(SourceFrame* frame, std::string* error) override;
   std::string Describe() const override;
   double NominalFps() const override { return options_.fps; }
 
  private:
-  SimSourceOptions options_;
+  GroundTruthCameraOptions options_;
   std::shared_ptr<PoseFeed> feed_;
   std::unique_ptr<render::Renderer> renderer_;
   int64_t period_us_;
