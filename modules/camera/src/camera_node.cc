@@ -13,7 +13,8 @@ void CameraNodeOptions::Check() const {
   source.Check();
   image.Check();
   EVP_CONFIG_CHECK(fps >= 0 && fps <= 1000, "fps must be in 0..1000 (0 = as fast as possible)");
-  EVP_CONFIG_CHECK(timestamps == "wall" || timestamps == "source", "timestamps must be wall|source");
+  EVP_CONFIG_CHECK(timestamps == "wall" || timestamps == "source" || timestamps == "raw",
+                   "timestamps must be wall|source|raw");
   EVP_CONFIG_CHECK(max_images >= 0, "max_images must be >= 0");
   EVP_CONFIG_CHECK(status_period_s > 0, "status_period_s must be > 0");
   EVP_CONFIG_CHECK(!node_name.empty(), "node_name is empty");
@@ -199,7 +200,8 @@ CameraNode::Result CameraNode::Run(const StopToken& stop) {
     }
     FillImageMessage(encoded, &msg);
     msg.header.seq = published_.load();
-    msg.header.utime = options_.timestamps == "source"
+    msg.header.utime = options_.timestamps == "raw" ? frame.utime
+                       : options_.timestamps == "source"
                            ? start_wall_utime + (frame.utime - first_source_utime)
                            : capture_wall;
     msg.header.frame_id = options_.frame_id;

@@ -1,4 +1,5 @@
 // evp-mission: sends one MISSION_CMD and waits for its acknowledgement.
+#include <atomic>
 #include <iostream>
 #include <string>
 
@@ -7,12 +8,17 @@
 #include "evp/common/stop_token.h"
 #include "evp/common/time.h"
 #include "evp/flight/mission_client.h"
+#include "evp/telemetry_t.hpp"
+#include "evp/transport/bus.h"
 
 namespace {
 
 constexpr const char* kUsage = R"(usage: evp-mission [options] COMMAND [MISSION.yaml]
 COMMAND: configure MISSION.yaml | start | stop | resume | enable-estimation |
-         disable-estimation | reset-slam | return | land
+         disable-estimation | reset-slam | return | land | wait STATE
+  wait STATE           sends nothing: waits until TELEMETRY reports the mission state STATE
+                       (idle|configured|taking-off|flying|paused|returning|landing|landed|
+                       failsafe); exit 0 when reached, 2 on timeout (--timeout)
   --pose-timeout S     configure: also send link settings (pose timeout, seconds)
   --telemetry-rate HZ  configure: link telemetry rate (with --pose-timeout; 0 = unchanged)
   --max-image-rate HZ  configure: link image rate (with --pose-timeout; 0 = camera fps)
@@ -25,6 +31,47 @@ COMMAND: configure MISSION.yaml | start | stop | resume | enable-estimation |
 Prints "accepted" or "refused: <reason>". Exit status: 0 accepted, 1 refused, 2 no
 acknowledgement in time, 3 bad arguments or mission file, 4 the bus cannot be opened.
 )";
+
+// `evp-mission wait STATE`: follows TELEMETRY until the drone reports STATE.
+int WaitForState(const std::string& state, const evp::transport::TransportOptions& transport,
+                 double timeout_s) {
+  using namespace evp;
+  static const char* kNames[] = {"idle",      "configured", "taking-off", "flying",  "paused",
+                                 "returning", "landing",    "landed",     "failsafe"};
+  int wanted = -1;
+  for (int i = 0; i < 9; ++i) {
+    if (state == kNames[i]) wanted = i;
+  }
+  if (wanted < 0) {
+    std::cerr << "evp-mission: unknown state '" << state << "' (see --help)\n";
+    return 3;
+  }
+  const StopToken stop = InstallShutdownHandlers();
+  try {
+    transport::Bus bus(transport);
+    std::atomic<int> current{-1};
+    bus.Subscribe<evp::telemetry_t>(channels::kTelemetry,
+                                    [&](const evp::telemetry_t& t, const transport::RxInfo&) {
+                                      current = t.mission_state;
+                                    });
+    const int64_t deadline = MonotonicUs() + SecondsToUs(timeout_s);
+    int last = -2;
+    while (!stop.StopRequested() && MonotonicUs() < deadline) {
+      bus.HandleFor(100);
+      const int now = current.load();
+      if (now != last && now >= 0 && now < 9) {
+        std::cout << "mission state: " << kNames[now] << "\n" << std::flush;
+        last = now;
+      }
+      if (now == wanted) return 0;
+    }
+    std::cout << "wait " << state << ": not reached within " << timeout_s << " s\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "evp-mission: " << e.what() << "\n";
+    return 4;
+  }
+}
 
 }  // namespace
 
@@ -84,6 +131,7 @@ int main(int argc, char** argv) {
       }
     }
     if (command.empty()) throw ConfigError("no command (see --help)");
+    if (command == "wait") return WaitForState(mission_file, transport, timeout_s);
     const std::optional<int> t = flight::CommandTypeFromName(command);
     if (!t) throw ConfigError("unknown command '" + command + "' (see --help)");
     type = *t;

@@ -41,7 +41,8 @@ struct CameraNodeOptions {
   /// image_t.header.frame_id.
   std::string frame_id = "camera";
   /// header.utime: "wall" = wall time at capture; "source" = the source's own timestamps
-  /// (dataset time) shifted so that the first image is at the start time.
+  /// (dataset time) shifted so that the first image is at the start time; "raw" = the source's
+  /// timestamps unchanged (the simulator's clock for the ground_truth source).
   std::string timestamps = "wall";
   /// Stop after this many published images; 0 = no limit.
   int64_t max_images = 0;
@@ -57,7 +58,7 @@ struct CameraNodeOptions {
     v("image", image, "");
     v("fps", fps, "Hz, 0 = as fast as possible");
     v("frame_id", frame_id, "");
-    v("timestamps", timestamps, "wall|source");
+    v("timestamps", timestamps, "wall|source|raw");
     v("max_images", max_images, "0 = no limit");
     v("status_period_s", status_period_s, "s");
     v("node_name", node_name, "");

@@ -1,0 +1,4 @@
+# evp-record in the simulated flight: every channel into logs/.
+dir: logs
+prefix: sim
+channels: ".*"

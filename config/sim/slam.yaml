@@ -1,0 +1,3 @@
+settings: config/sim/slam_settings.yaml
+threading: async
+image_queue_capacity: 2
