@@ -49,3 +49,7 @@ endforeach()
 if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt AND NOT EVP_ONLY)
   add_subdirectory(bench)
 endif()
+
+# The mission script procman runs (procman/*.pmd: command "mission") beside the programs, so that
+# build/bin on PATH is all a deputy needs.
+configure_file(${CMAKE_SOURCE_DIR}/scripts/evp-fly-mission ${CMAKE_BINARY_DIR}/bin/evp-fly-mission COPYONLY)

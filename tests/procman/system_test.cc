@@ -201,7 +201,7 @@ TEST_F(SystemTest, LocalProjectConfigSimMissionWithLoneRanger) {
     EXPECT_NE(out.find(std::string("[localhost] ") + id + ": Running"), std::string::npos) << id;
   }
   EXPECT_EQ(out.find("Stopped (Error)"), std::string::npos) << out;
-  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "fly-sim-mission"}) {
+  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "evp-fly-mission"}) {
     EXPECT_EQ(ReadFile(dir_ + "/" + name + ".args").rfind("--config config/", 0), 0u) << name;
     EXPECT_TRUE(FindProcesses("/bin/bash " + fake_bin + "/" + name).empty()) << name;
   }

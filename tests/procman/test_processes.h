@@ -176,9 +176,9 @@ bool Eventually(Pred pred, int timeout_ms) {
 namespace evp::procman::test {
 
 /// Writes stand-ins for the EVP programs the project configs name (evp-camera, evp-flight,
-/// evp-slam, evp-record, fly-sim-mission) into `dir`, for testing the configs' orchestration before
+/// evp-slam, evp-record, evp-fly-mission) into `dir`, for testing the configs' orchestration before
 /// the real programs run under procman. Each logs its arguments to $EVP_PM_TEST_DIR/<name>.args;
-/// the long-running ones run until SIGINT/SIGTERM and then exit 0; fly-sim-mission "flies" for
+/// the long-running ones run until SIGINT/SIGTERM and then exit 0; evp-fly-mission "flies" for
 /// 1 s and writes $EVP_PM_TEST_DIR/mission.done.
 inline void WriteFakeEvpPrograms(const std::string& dir) {
   const char* long_running[] = {"evp-camera", "evp-flight", "evp-slam", "evp-record"};
@@ -193,10 +193,10 @@ inline void WriteFakeEvpPrograms(const std::string& dir) {
               "wait $!\n");
     chmod(path.c_str(), 0755);
   }
-  const std::string mission = dir + "/fly-sim-mission";
+  const std::string mission = dir + "/evp-fly-mission";
   WriteFile(mission,
             "#!/bin/bash\n"
-            "echo \"$@\" >> \"$EVP_PM_TEST_DIR/fly-sim-mission.args\"\n"
+            "echo \"$@\" >> \"$EVP_PM_TEST_DIR/evp-fly-mission.args\"\n"
             "sleep 1\n"
             "echo done > \"$EVP_PM_TEST_DIR/mission.done\"\n");
   chmod(mission.c_str(), 0755);

@@ -140,7 +140,7 @@ TEST(TwoHosts, ProjectConfigSimMissionAndStopAll) {
   ASSERT_EQ(mission.ExitCode(40000), 0) << mission.Output();
   EXPECT_EQ(ReadFile(dir + "/mission.done"), "done\n") << mission.Output();
   EXPECT_NE(mission.Output().find("[base] mission: Stopped (OK)"), std::string::npos);
-  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "fly-sim-mission"}) {
+  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "evp-fly-mission"}) {
     EXPECT_EQ(ReadFile(dir + "/" + name + ".args").rfind("--config config/", 0), 0u) << name;
   }
   auto running = [&](const char* name) { return FindProcesses("/bin/bash " + fake_bin + "/" + name); };
@@ -163,7 +163,7 @@ TEST(TwoHosts, ProjectConfigSimMissionAndStopAll) {
                      config, "stop-all"}, dir + "/stop.log");
   ASSERT_EQ(stop.ExitCode(40000), 0) << stop.Output();
   EXPECT_EQ(stop.Output().find("Stopped (Error)"), std::string::npos) << stop.Output();
-  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "fly-sim-mission"}) {
+  for (const char* name : {"evp-camera", "evp-flight", "evp-slam", "evp-record", "evp-fly-mission"}) {
     EXPECT_TRUE(running(name).empty()) << name;
   }
   // Only the deputies are left in the namespaces.
