@@ -1,6 +1,10 @@
 #include "evp/common/options.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
 
 namespace evp {
 namespace {
@@ -74,6 +78,40 @@ TEST(Options, PrintsBackWhatItReads) {
   ReadOptions(ParseYaml(text, "t"), "", &back);
   EXPECT_DOUBLE_EQ(back.fps, 12.5);
   EXPECT_EQ(back.inner.levels, 8);
+}
+
+}  // namespace
+}  // namespace evp
+
+namespace evp {
+namespace {
+
+TEST(Options, CommandLineOverridesLayOverTheFile) {
+  const std::string path = ::testing::TempDir() + "evp_overrides_" + std::to_string(getpid()) + ".yaml";
+  {
+    std::ofstream f(path);
+    f << "fps: 10\nname: file\ninner: {levels: 3}\n";
+  }
+  YAML::Node over(YAML::NodeType::Map);
+  over["name"] = "flag";
+  over["inner"]["levels"] = "5";
+  Opts o;
+  ReadConfigWithOverrides(path, over, &o);
+  EXPECT_DOUBLE_EQ(o.fps, 10.0);   // from the file
+  EXPECT_EQ(o.name, "flag");       // the flag wins
+  EXPECT_EQ(o.inner.levels, 5);    // nested key by key
+  YAML::Node unknown(YAML::NodeType::Map);
+  unknown["nosuch"] = "1";
+  EXPECT_THROW(ReadConfigWithOverrides(path, unknown, &o), ConfigError);  // still strict
+  {
+    std::ofstream f(path);
+    f << "- 1\n- 2\n";
+  }
+  EXPECT_THROW(ReadConfigWithOverrides(path, over, &o), ConfigError);  // not a map
+  std::remove(path.c_str());
+  Opts d;
+  ReadConfigWithOverrides("", YAML::Node(YAML::NodeType::Map), &d);  // no file: defaults
+  EXPECT_EQ(d.name, "cam");
 }
 
 }  // namespace

@@ -96,18 +96,7 @@ int main(int argc, char** argv) {
       }
     }
     InitLogging("evp-camera", log_level);
-    YAML::Node node = config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_file);
-    if (!node.IsMap()) throw ConfigError(config_file + ": expected a map");
-    for (const auto& kv : overrides) {
-      const std::string key = kv.first.as<std::string>();
-      if (kv.second.IsMap()) {
-        if (!node[key] || node[key].IsNull()) node[key] = YAML::Node(YAML::NodeType::Map);
-        for (const auto& inner : kv.second) node[key][inner.first.as<std::string>()] = inner.second;
-      } else {
-        node[key] = kv.second;
-      }
-    }
-    ReadOptions(node, "", &options);
+    ReadConfigWithOverrides(config_file, overrides, &options);
   } catch (const ConfigError& e) {
     std::cerr << "evp-camera: " << e.what() << "\n";
     return 2;

@@ -22,6 +22,24 @@ YAML::Node ParseYaml(const std::string& text, const std::string& origin) {
   }
 }
 
+YAML::Node LoadConfigWithOverrides(const std::string& config_file, const YAML::Node& overrides) {
+  YAML::Node node =
+      config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_file);
+  if (!node.IsMap()) throw ConfigError(config_file + ": expected a map");
+  if (!overrides || !overrides.IsMap()) return node;
+  for (const auto& kv : overrides) {
+    const std::string key = kv.first.as<std::string>();
+    if (kv.second.IsMap()) {
+      if (!node[key] || node[key].IsNull()) node[key] = YAML::Node(YAML::NodeType::Map);
+      if (!node[key].IsMap()) throw ConfigError(config_file + ": '" + key + "' must be a map");
+      for (const auto& inner : kv.second) node[key][inner.first.as<std::string>()] = inner.second;
+    } else {
+      node[key] = kv.second;
+    }
+  }
+  return node;
+}
+
 namespace detail {
 
 std::string Where(const YAML::Node& node) {

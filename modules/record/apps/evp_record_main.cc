@@ -57,16 +57,7 @@ int main(int argc, char** argv) {
       }
     }
     InitLogging("evp-record", log_level);
-    YAML::Node node = config.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config);
-    for (const auto& kv : over) {
-      const std::string k = kv.first.as<std::string>();
-      if (kv.second.IsMap()) {
-        for (const auto& in : kv.second) node[k][in.first.as<std::string>()] = in.second;
-      } else {
-        node[k] = kv.second;
-      }
-    }
-    ReadOptions(node, "", &options);
+    ReadConfigWithOverrides(config, over, &options);
   } catch (const ConfigError& e) {
     std::cerr << "evp-record: " << e.what() << "\n";
     return 2;

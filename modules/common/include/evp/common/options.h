@@ -163,6 +163,19 @@ T LoadOptionsFile(const std::string& path) {
   return options;
 }
 
+/// Loads `config_file` ("" = an empty map) and lays the command-line `overrides` over it (a
+/// map; a nested map overrides key by key, e.g. {transport: {lcm_url: ...}}). Throws
+/// ConfigError if the file cannot be read or is not a map.
+YAML::Node LoadConfigWithOverrides(const std::string& config_file, const YAML::Node& overrides);
+
+/// What a program's main does with --config FILE and its flags: LoadConfigWithOverrides, then
+/// ReadOptions (unknown keys are errors, Check() is called).
+template <class T>
+void ReadConfigWithOverrides(const std::string& config_file, const YAML::Node& overrides,
+                             T* options) {
+  ReadOptions(LoadConfigWithOverrides(config_file, overrides), "", options);
+}
+
 /// The options as YAML text, with units as comments: what programs print at start-up.
 template <class T>
 std::string OptionsToYaml(const T& options) {
