@@ -9,10 +9,11 @@ if(TARGET evp_transport)
   add_subdirectory(node)
 endif()
 
-# The offline runner: a small library (so tests can run it) and a thin main.
-if(TARGET evp_camera)
-  add_library(evp_slam_runner STATIC apps/slam_runner.cc)
+# The offline runner: a small library (so tests can run it) and a thin main. It reads LCM logs
+# with the node's image decoding and telemetry conversion.
+if(TARGET evp_camera AND TARGET evp_slam_node)
+  add_library(evp_slam_runner STATIC apps/slam_runner.cc apps/lcmlog_source.cc)
   target_include_directories(evp_slam_runner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/apps)
-  target_link_libraries(evp_slam_runner PUBLIC evp_slam evp_camera PRIVATE evp_warnings)
+  target_link_libraries(evp_slam_runner PUBLIC evp_slam evp_camera PRIVATE evp_slam_node evp_warnings)
   evp_add_app(evp-slam-run SOURCES apps/evp_slam_run.cc LINKS evp_slam_runner)
 endif()

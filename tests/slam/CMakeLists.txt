@@ -14,3 +14,6 @@ endif()
 if(TARGET evp_slam_node AND TARGET evp_render)
   add_subdirectory(node)
 endif()
+
+# evp-slam-run's tests.
+add_subdirectory(apps)

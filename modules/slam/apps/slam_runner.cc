@@ -1,5 +1,6 @@
 #include "slam_runner.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 
 #include "evp/camera/sources.h"
 #include "evp/slam/system/settings.h"
+#include "lcmlog_source.h"
 
 namespace evp::slam {
 namespace {
@@ -20,9 +22,12 @@ namespace {
 const char* kUsage =
     "usage: evp-slam-run --dataset PATH [--format auto|kitti|tum|euroc|folder|lcmlog]\n"
     "                    [--camera FILE] [--config FILE] --trajectory OUT.txt\n"
-    "                    [--keyframes OUT.txt] [--stats OUT.json] [--threading sync|async]\n"
+    "                    [--keyframes OUT.txt] [--stats OUT.json] [--timeline OUT.csv]\n"
+    "                    [--threading sync|async]\n"
     "                    [--max-frames N] [--no-progress] [--quiet-config]\n"
-    "                    [--log-frames]\n";
+    "                    [--log-frames] [--image-channel CH] [--telemetry-channel CH]\n"
+    "  --format lcmlog (auto for an LCM log file): IMAGE (JPEG or raw) and TELEMETRY events of\n"
+    "  an EVP log; give the camera with --camera or --config. --telemetry-channel '' = none.\n";
 
 bool Exists(const std::string& p) {
   struct stat st;
@@ -47,6 +52,14 @@ void Progress(int64_t done, int64_t total, const TrackResult& r) {
                static_cast<long long>(done), static_cast<long long>(total), ToString(r.state),
                r.num_keyframes, r.num_map_points);
   std::fflush(stderr);
+}
+
+// Resident set size of this process, MiB (0 if /proc is unavailable).
+double RssMb() {
+  std::ifstream in("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  if (!(in >> pages_total >> pages_resident)) return 0;
+  return pages_resident * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
 }  // namespace
@@ -75,8 +88,14 @@ bool ParseRunnerArgs(int argc, char** argv, RunnerArgs* a) {
       a->keyframes = value();
     } else if (k == "--stats") {
       a->stats = value();
+    } else if (k == "--timeline") {
+      a->timeline = value();
     } else if (k == "--threading") {
       a->threading = value();
+    } else if (k == "--image-channel") {
+      a->image_channel = value();
+    } else if (k == "--telemetry-channel") {
+      a->telemetry_channel = value();
     } else if (k == "--max-frames") {
       try {
         a->max_frames = std::stoll(value());
@@ -100,6 +119,12 @@ bool ParseRunnerArgs(int argc, char** argv, RunnerArgs* a) {
     throw ConfigError("--format must be auto|kitti|tum|euroc|folder|lcmlog, not '" + a->format + "'");
   }
   return true;
+}
+
+std::string DetectRunnerFormat(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && LooksLikeLcmLog(path)) return "lcmlog";
+  return "auto";
 }
 
 std::vector<Telemetry> ReadTelemetryFile(const std::string& path) {
@@ -147,22 +172,55 @@ std::string StatsToJson(const RunStats& s) {
   o << "{\n  \"frames\": " << s.frames << ",\n  \"frames_tracked\": " << s.frames_tracked
     << ",\n  \"init_frame\": " << s.init_frame << ",\n  \"keyframes\": " << s.keyframes
     << ",\n  \"map_points\": " << s.map_points << ",\n  \"resets\": " << s.resets
+    << ",\n  \"rejected\": " << s.rejected
     << ",\n  \"track_ms_median\": " << s.track_ms_median
     << ",\n  \"track_ms_mean\": " << s.track_ms_mean << ",\n  \"track_ms_p95\": " << s.track_ms_p95
-    << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"world_frame\": \"" << s.world_frame << "\"\n}\n";
+    << ",\n  \"track_ms_max\": " << s.track_ms_max
+    << ",\n  \"mapping_keyframes_timed\": " << s.mapping_keyframes_timed;
+  if (s.mapping_keyframes_timed > 0) {
+    o << ",\n  \"mapping_ms_median\": " << s.mapping_ms_median
+      << ",\n  \"mapping_ms_mean\": " << s.mapping_ms_mean
+      << ",\n  \"mapping_ms_p95\": " << s.mapping_ms_p95
+      << ",\n  \"mapping_ms_max\": " << s.mapping_ms_max;
+  } else {
+    o << ",\n  \"mapping_ms_median\": null,\n  \"mapping_ms_mean\": null"
+      << ",\n  \"mapping_ms_p95\": null,\n  \"mapping_ms_max\": null";
+  }
+  o << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"cpu_s\": " << s.cpu_s
+    << ",\n  \"peak_rss_mb\": " << s.peak_rss_mb << ",\n  \"threading\": \"" << s.threading
+    << "\",\n  \"format\": \"" << s.format << "\",\n  \"world_frame\": \"" << s.world_frame
+    << "\"\n}\n";
   return o.str();
 }
 
 RunStats RunSlam(const RunnerArgs& args) {
   const auto wall0 = std::chrono::steady_clock::now();
-  if (args.format == "lcmlog") {
-    throw ConfigError("--format lcmlog is not supported yet (use evp-log2db or a folder)");
+  RunStats stats;
+  stats.format = args.format == "auto" ? DetectRunnerFormat(args.dataset) : args.format;
+  std::unique_ptr<camera::ImageSource> source;
+  std::string layout;
+  std::vector<Telemetry> telemetry;
+  const LcmLogSource* log_source = nullptr;
+  if (stats.format == "lcmlog") {
+    LcmLogSourceOptions lo;
+    lo.path = args.dataset;
+    lo.image_channel = args.image_channel;
+    lo.telemetry_channel = args.telemetry_channel;
+    auto log = std::make_unique<LcmLogSource>(lo);
+    telemetry = log->telemetry();
+    log_source = log.get();
+    source = std::move(log);
+    layout = "lcmlog";
+  } else {
+    camera::SourceOptions so;
+    so.type = args.format;
+    so.path = args.dataset;
+    source = camera::OpenImageSource(so);
+    layout = camera::DetectFolderLayout(args.dataset);
+    if (Exists(args.dataset + "/telemetry.txt")) {
+      telemetry = ReadTelemetryFile(args.dataset + "/telemetry.txt");
+    }
   }
-  camera::SourceOptions so;
-  so.type = args.format;
-  so.path = args.dataset;
-  auto source = camera::OpenImageSource(so);
-  const std::string layout = camera::DetectFolderLayout(args.dataset);
 
   SlamOptions options;
   if (!args.config.empty()) LoadSettings(args.config, &options);
@@ -186,18 +244,18 @@ RunStats RunSlam(const RunnerArgs& args) {
     throw ConfigError("no camera: give --camera FILE or put camera.yaml / calib.txt in the dataset");
   }
   if (!args.threading.empty()) options.threading = args.threading;
-
-  std::vector<Telemetry> telemetry;
-  if (Exists(args.dataset + "/telemetry.txt")) telemetry = ReadTelemetryFile(args.dataset + "/telemetry.txt");
+  stats.threading = options.threading;
 
   // The first image fixes the size when the calibration has none.
   camera::SourceFrame sf;
   std::string why;
+  int64_t rejected = 0;
   auto next = [&]() -> bool {
     for (;;) {
       const auto st = source->Next(&sf, &why);
       if (st == camera::SourceStatus::kOk) return true;
       if (st == camera::SourceStatus::kSkip) {
+        ++rejected;
         std::cerr << "skipping: " << why << "\n";
         continue;
       }
@@ -205,7 +263,6 @@ RunStats RunSlam(const RunnerArgs& args) {
       return false;
     }
   };
-  RunStats stats;
   if (!next()) throw ConfigError(args.dataset + ": no image");
   if (!camera_has_size) {
     options.camera.width = sf.image.cols;
@@ -219,10 +276,16 @@ RunStats RunSlam(const RunnerArgs& args) {
   }
   Slam slam(options);
   const bool tty = args.progress && ::isatty(2);
-  const int64_t total = source->Size();
-  std::vector<double> track_ms;
+  int64_t total = source->Size();
+  if (args.max_frames >= 0 && (total < 0 || total > args.max_frames)) total = args.max_frames;
+  std::vector<double> track_ms, mapping_ms;
   std::size_t next_tm = 0;
-  int rejected = 0;
+  std::ofstream timeline;
+  if (!args.timeline.empty()) {
+    timeline.open(args.timeline);
+    if (!timeline) throw ConfigError(args.timeline + ": cannot write");
+    timeline << "frame,t_s,state,track_ms,mapping_ms,keyframes,map_points,rss_mb,wall_s\n";
+  }
   do {
     if (args.max_frames >= 0 && stats.frames >= args.max_frames) break;
     while (next_tm < telemetry.size() && telemetry[next_tm].utime_us <= sf.utime) {
@@ -240,6 +303,16 @@ RunStats RunSlam(const RunnerArgs& args) {
     if (r.state == TrackingState::kOk || r.state == TrackingState::kRelocalized ||
         r.state == TrackingState::kLost) {
       track_ms.push_back(r.timings.extract_ms + r.timings.track_ms);
+    }
+    if (r.new_keyframe && options.threading == "sync") mapping_ms.push_back(r.timings.mapping_ms);
+    if (timeline.is_open()) {
+      char row[256];
+      std::snprintf(row, sizeof(row), "%lld,%.6f,%s,%.3f,%.3f,%d,%d,%.1f,%.3f\n",
+                    static_cast<long long>(r.frame_index), r.utime_us * 1e-6, ToString(r.state),
+                    r.timings.extract_ms + r.timings.track_ms, r.timings.mapping_ms,
+                    r.num_keyframes, r.num_map_points, RssMb(),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+      timeline << row;
     }
     if (args.log_frames) {
       std::fprintf(stderr,
@@ -266,9 +339,31 @@ RunStats RunSlam(const RunnerArgs& args) {
   stats.world_frame = snap->frame == WorldFrame::kWorldMetric ? "world_metric" : "first_camera_up_to_scale";
   stats.track_ms_median = Percentile(track_ms, 0.5);
   stats.track_ms_p95 = Percentile(track_ms, 0.95);
+  stats.track_ms_max = track_ms.empty() ? 0 : *std::max_element(track_ms.begin(), track_ms.end());
   double sum = 0;
   for (double v : track_ms) sum += v;
   stats.track_ms_mean = track_ms.empty() ? 0 : sum / track_ms.size();
+  stats.mapping_keyframes_timed = static_cast<int>(mapping_ms.size());
+  if (!mapping_ms.empty()) {
+    stats.mapping_ms_median = Percentile(mapping_ms, 0.5);
+    stats.mapping_ms_p95 = Percentile(mapping_ms, 0.95);
+    stats.mapping_ms_max = *std::max_element(mapping_ms.begin(), mapping_ms.end());
+    double msum = 0;
+    for (double v : mapping_ms) msum += v;
+    stats.mapping_ms_mean = msum / mapping_ms.size();
+  }
+  stats.rejected = rejected;
+  if (log_source) {
+    for (const auto& [name, n] : log_source->counters().Snapshot()) {
+      std::cerr << "lcmlog: " << name << ": " << n << "\n";
+    }
+  }
+  struct rusage ru;
+  if (::getrusage(RUSAGE_SELF, &ru) == 0) {
+    stats.cpu_s = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec +
+                  ru.ru_stime.tv_usec * 1e-6;
+    stats.peak_rss_mb = ru.ru_maxrss / 1024.0;  // kilobytes on Linux
+  }
   stats.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (!args.stats.empty()) {
     std::ofstream out(args.stats);
@@ -278,13 +373,16 @@ RunStats RunSlam(const RunnerArgs& args) {
   char line[512];
   std::snprintf(line, sizeof(line),
                 "evp-slam-run: %lld frames, %lld tracked (%.1f%%), init at frame %lld, %d keyframes, "
-                "%d map points, %d resets, %d rejected, track ms median %.1f mean %.1f p95 %.1f, "
-                "%.1f s, %s, %zu poses written",
+                "%d map points, %d resets, %lld rejected, track ms median %.1f mean %.1f p95 %.1f, "
+                "mapping ms/keyframe median %.1f (%d timed), %.1f s wall, %.1f s CPU, "
+                "peak RSS %.0f MiB, %s, %zu poses written",
                 static_cast<long long>(stats.frames), static_cast<long long>(stats.frames_tracked),
                 stats.frames ? 100.0 * stats.frames_tracked / stats.frames : 0.0,
                 static_cast<long long>(stats.init_frame), stats.keyframes, stats.map_points,
-                stats.resets, rejected, stats.track_ms_median, stats.track_ms_mean,
-                stats.track_ms_p95, stats.wall_s, stats.world_frame.c_str(), traj.size());
+                stats.resets, static_cast<long long>(rejected), stats.track_ms_median,
+                stats.track_ms_mean, stats.track_ms_p95, stats.mapping_ms_median,
+                stats.mapping_keyframes_timed, stats.wall_s, stats.cpu_s, stats.peak_rss_mb,
+                stats.world_frame.c_str(), traj.size());
   std::cout << line << std::endl;
   return stats;
 }

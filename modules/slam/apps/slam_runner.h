@@ -1,7 +1,8 @@
 #pragma once
 /// The offline runner behind evp-slam-run: reads a dataset (KITTI, TUM-like incl. rendered
-/// datasets with telemetry.txt, EuRoC, image folder), feeds the Slam facade, writes the
-/// trajectory (TUM), keyframes and stats. A library class so tests can run the whole program.
+/// datasets with telemetry.txt, EuRoC, image folder) or an EVP LCM log (IMAGE + TELEMETRY),
+/// feeds the Slam facade, writes the trajectory (TUM), keyframes and stats. A library so tests
+/// can run the whole program.
 
 #include <cstdint>
 #include <string>
@@ -19,7 +20,12 @@ struct RunnerArgs {
   std::string trajectory;       ///< TUM output, required
   std::string keyframes;        ///< TUM output of keyframes, optional
   std::string stats;            ///< JSON output, optional
+  /// CSV output, optional: one line per image (index, capture time, state, tracking and
+  /// inline-mapping ms, keyframes, map points, resident memory, elapsed wall time).
+  std::string timeline;
   std::string threading;        ///< overrides the config's threading if set
+  std::string image_channel = "IMAGE";          ///< lcmlog: the image channel
+  std::string telemetry_channel = "TELEMETRY";  ///< lcmlog: the telemetry channel ("" = none)
   int64_t max_frames = -1;      ///< stop after this many images (-1 = all)
   bool progress = true;         ///< progress bar when stderr is a terminal
   bool print_config = true;     ///< print the effective options
@@ -39,9 +45,23 @@ struct RunStats {
   int map_points = 0;
   int resets = 0;
   double track_ms_median = 0, track_ms_mean = 0, track_ms_p95 = 0;
+  double track_ms_max = 0;
+  /// Local mapping per keyframe (sync threading only: measured inline; async: not measured,
+  /// mapping_keyframes_timed = 0).
+  int mapping_keyframes_timed = 0;
+  double mapping_ms_median = 0, mapping_ms_mean = 0, mapping_ms_p95 = 0, mapping_ms_max = 0;
+  int64_t rejected = 0;      ///< images the source skipped or the system rejected
   double wall_s = 0;
+  double cpu_s = 0;          ///< user + system CPU time of the process (all threads)
+  double peak_rss_mb = 0;    ///< peak resident set size of the process, MiB
+  std::string threading;     ///< "sync" | "async"
+  std::string format;        ///< the dataset format used
   std::string world_frame;   ///< "world_metric" | "first_camera_up_to_scale"
 };
+
+/// The format `--format auto` picks for `path`: "lcmlog" for an LCM log file, else "auto"
+/// (left to the folder detection of the image sources).
+std::string DetectRunnerFormat(const std::string& path);
 
 /// Reads the dataset's telemetry.txt (`timestamp_s range_m baro_alt_m qw qx qy qz`, '#'
 /// comments). Throws ConfigError naming the line on malformed input.
