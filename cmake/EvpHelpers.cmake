@@ -4,7 +4,7 @@
 add_library(evp_warnings INTERFACE)
 target_compile_options(evp_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 if(EVP_SANITIZE)
-  target_compile_options(evp_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_compile_options(evp_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer)
   target_link_options(evp_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
