@@ -10,6 +10,7 @@
 #include "evp/body_state_t.hpp"
 #include "evp/camera/ground_truth_camera.h"
 #endif
+#include "evp/common/command_line.h"
 #include "evp/common/log.h"
 #include "evp/common/options.h"
 #include "evp/common/time.h"
@@ -37,72 +38,28 @@ Exit status: 0 done (source ended, max images, SIGINT); 1 the source failed whil
 2 bad options; 3 the source cannot be opened; 4 the bus cannot be opened.
 )";
 
-// Flags taking a value, and where they go in the YAML tree.
-struct Flag {
-  const char* name;
-  const char* section;  // "" = top level
-  const char* key;
-};
-constexpr Flag kFlags[] = {
-    {"--source", "source", "path"},        {"--source-type", "source", "type"},
-    {"--fps", "", "fps"},                  {"--width", "image", "width"},
-    {"--height", "image", "height"},       {"--colour", "image", "colour"},
-    {"--compression", "image", "compression"}, {"--jpeg-quality", "image", "jpeg_quality"},
-    {"--timestamps", "", "timestamps"},    {"--max-images", "", "max_images"},
-    {"--frame-id", "", "frame_id"},        {"--lcm-url", "transport", "lcm_url"},
-    {"--vehicle-id", "transport", "vehicle_id"},
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace evp;
   const StopToken stop = InstallShutdownHandlers();  // first: a SIGINT during start-up stops cleanly too
-  std::string config_file;
-  std::string log_level = "info";
-  bool print_only = false;
-  YAML::Node overrides(YAML::NodeType::Map);
   camera::CameraNodeOptions options;
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw ConfigError(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
-        std::cout << kUsage;
-        return 0;
-      } else if (a == "--config") {
-        config_file = value();
-      } else if (a == "--loop") {
-        overrides["source"]["loop"] = true;
-      } else if (a == "--log-level") {
-        log_level = value();
-      } else if (a == "--print-config") {
-        print_only = true;
-      } else {
-        const Flag* flag = nullptr;
-        for (const Flag& f : kFlags) {
-          if (a == f.name) flag = &f;
-        }
-        if (!flag) throw ConfigError("unknown option " + a + " (see --help)");
-        const std::string v = value();
-        if (*flag->section) {
-          overrides[flag->section][flag->key] = v;
-        } else {
-          overrides[flag->key] = v;
-        }
-      }
-    }
-    InitLogging("evp-camera", log_level);
-    ReadConfigWithOverrides(config_file, overrides, &options);
-  } catch (const ConfigError& e) {
-    std::cerr << "evp-camera: " << e.what() << "\n";
-    return 2;
-  }
-  std::cout << "# evp-camera effective config\n" << OptionsToYaml(options) << "\n" << std::flush;
-  if (print_only) return 0;
+  CommandLine cli("evp-camera", kUsage);
+  cli.Value("--source", "source.path");
+  cli.Value("--source-type", "source.type");
+  cli.Switch("--loop", "source.loop");
+  cli.Value("--fps", "fps");
+  cli.Value("--width", "image.width");
+  cli.Value("--height", "image.height");
+  cli.Value("--colour", "image.colour");
+  cli.Value("--compression", "image.compression");
+  cli.Value("--jpeg-quality", "image.jpeg_quality");
+  cli.Value("--timestamps", "timestamps");
+  cli.Value("--max-images", "max_images");
+  cli.Value("--frame-id", "frame_id");
+  cli.Value("--lcm-url", "transport.lcm_url");
+  cli.Value("--vehicle-id", "transport.vehicle_id");
+  if (const std::optional<int> code = cli.Setup(argc, argv, &options)) return *code;
 
   std::unique_ptr<transport::Bus> bus;
   try {

@@ -22,21 +22,32 @@ YAML::Node ParseYaml(const std::string& text, const std::string& origin) {
   }
 }
 
+namespace {
+
+// Merges the map `from` into the map `into` (recursively for sections); `where` names the
+// config file in errors.
+void MergeInto(YAML::Node into, const YAML::Node& from, const std::string& where,
+               const std::string& prefix) {
+  for (const auto& kv : from) {
+    const std::string key = kv.first.as<std::string>();
+    if (kv.second.IsMap()) {
+      if (!into[key] || into[key].IsNull()) into[key] = YAML::Node(YAML::NodeType::Map);
+      if (!into[key].IsMap()) throw ConfigError(where + ": '" + prefix + key + "' must be a map");
+      MergeInto(into[key], kv.second, where, prefix + key + ".");
+    } else {
+      into[key] = kv.second;
+    }
+  }
+}
+
+}  // namespace
+
 YAML::Node LoadConfigWithOverrides(const std::string& config_file, const YAML::Node& overrides) {
   YAML::Node node =
       config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_file);
   if (!node.IsMap()) throw ConfigError(config_file + ": expected a map");
   if (!overrides || !overrides.IsMap()) return node;
-  for (const auto& kv : overrides) {
-    const std::string key = kv.first.as<std::string>();
-    if (kv.second.IsMap()) {
-      if (!node[key] || node[key].IsNull()) node[key] = YAML::Node(YAML::NodeType::Map);
-      if (!node[key].IsMap()) throw ConfigError(config_file + ": '" + key + "' must be a map");
-      for (const auto& inner : kv.second) node[key][inner.first.as<std::string>()] = inner.second;
-    } else {
-      node[key] = kv.second;
-    }
-  }
+  MergeInto(node, overrides, config_file.empty() ? "flags" : config_file, "");
   return node;
 }
 

@@ -3,6 +3,7 @@
 #include <memory>
 #include <string>
 
+#include "evp/common/command_line.h"
 #include "evp/common/log.h"
 #include "evp/common/options.h"
 #include "evp/common/stop_token.h"
@@ -30,61 +31,25 @@ Exit status: 0 stopped; 2 bad options; 4 the bus, the socket or the serial line 
 int main(int argc, char** argv) {
   using namespace evp;
   flight::MavlinkBridgeOptions options;
-  std::string log_level = "info";
-  bool print_only = false;
-  try {
-    std::string config_file;
-    YAML::Node overrides(YAML::NodeType::Map);
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw ConfigError(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
-        std::cout << kUsage;
-        return 0;
-      } else if (a == "--config") {
-        config_file = value();
-      } else if (a == "--local-port") {
-        overrides["local_port"] = value();
-      } else if (a == "--remote") {
-        const std::string v = value();
-        const auto colon = v.rfind(':');
-        if (colon == std::string::npos) throw ConfigError("--remote needs HOST:PORT");
-        overrides["remote_host"] = v.substr(0, colon);
-        overrides["remote_port"] = v.substr(colon + 1);
-      } else if (a == "--serial") {
-        const std::string v = value();
-        const auto colon = v.rfind(':');
-        overrides["serial_device"] = v.substr(0, colon);
-        if (colon != std::string::npos) overrides["serial_baud"] = v.substr(colon + 1);
-      } else if (a == "--output") {
-        overrides["output"] = value();
-      } else if (a == "--sysid") {
-        overrides["sysid"] = value();
-      } else if (a == "--compid") {
-        overrides["compid"] = value();
-      } else if (a == "--lcm-url") {
-        overrides["transport"]["lcm_url"] = value();
-      } else if (a == "--vehicle-id") {
-        overrides["transport"]["vehicle_id"] = value();
-      } else if (a == "--log-level") {
-        log_level = value();
-      } else if (a == "--print-config") {
-        print_only = true;
-      } else {
-        throw ConfigError("unknown option " + a + " (see --help)");
-      }
-    }
-    InitLogging("evp-mavlink", log_level);
-    ReadConfigWithOverrides(config_file, overrides, &options);
-  } catch (const ConfigError& e) {
-    std::cerr << "evp-mavlink: " << e.what() << "\n";
-    return 2;
-  }
-  std::cout << "# evp-mavlink effective config\n" << OptionsToYaml(options) << "\n" << std::flush;
-  if (print_only) return 0;
+  CommandLine cli("evp-mavlink", kUsage);
+  cli.Value("--local-port", "local_port");
+  cli.Custom("--remote", [](const std::string& v, YAML::Node* o) {
+    const auto colon = v.rfind(':');
+    if (colon == std::string::npos) throw ConfigError("--remote needs HOST:PORT");
+    (*o)["remote_host"] = v.substr(0, colon);
+    (*o)["remote_port"] = v.substr(colon + 1);
+  });
+  cli.Custom("--serial", [](const std::string& v, YAML::Node* o) {
+    const auto colon = v.rfind(':');
+    (*o)["serial_device"] = v.substr(0, colon);
+    if (colon != std::string::npos) (*o)["serial_baud"] = v.substr(colon + 1);
+  });
+  cli.Value("--output", "output");
+  cli.Value("--sysid", "sysid");
+  cli.Value("--compid", "compid");
+  cli.Value("--lcm-url", "transport.lcm_url");
+  cli.Value("--vehicle-id", "transport.vehicle_id");
+  if (const std::optional<int> code = cli.Setup(argc, argv, &options)) return *code;
   const StopToken stop = InstallShutdownHandlers();
   std::unique_ptr<transport::Bus> bus;
   std::unique_ptr<flight::MavlinkBridge> bridge;

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "evp/common/command_line.h"
 #include "evp/common/log.h"
 #include "evp/record/log_reader.h"
 #include "evp/record/recorder.h"
@@ -16,6 +17,7 @@ constexpr const char* kUsage = R"(usage: evp-record [options]
   --split-mb MB      start a new file beyond MB megabytes (default 0 = one file)
   --lcm-url URL      LCM URL (default $LCM_DEFAULT_URL; recv_buf_size is added)
   --log-level L      trace|debug|info|warn|error
+  --print-config     print the effective config and exit
 Stops on SIGINT/SIGTERM: lcm-logger gets SIGINT, flushes and exits; then the files and their
 event counts are printed. Exit status: 0 clean stop; 1 lcm-logger failed or died; 2 bad options.
 )";
@@ -25,44 +27,13 @@ int main(int argc, char** argv) {
   using namespace evp;
   const StopToken stop = InstallShutdownHandlers();  // first: a SIGINT during start-up stops cleanly too
   record::RecordOptions options;
-  std::string log_level = "info";
-  try {
-    std::string config;
-    YAML::Node over(YAML::NodeType::Map);
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw ConfigError(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
-        std::cout << kUsage;
-        return 0;
-      } else if (a == "--config") {
-        config = value();
-      } else if (a == "--dir") {
-        over["dir"] = value();
-      } else if (a == "--prefix") {
-        over["prefix"] = value();
-      } else if (a == "--channels") {
-        over["channels"] = value();
-      } else if (a == "--split-mb") {
-        over["split_mb"] = value();
-      } else if (a == "--lcm-url") {
-        over["transport"]["lcm_url"] = value();
-      } else if (a == "--log-level") {
-        log_level = value();
-      } else {
-        throw ConfigError("unknown option " + a + " (see --help)");
-      }
-    }
-    InitLogging("evp-record", log_level);
-    ReadConfigWithOverrides(config, over, &options);
-  } catch (const ConfigError& e) {
-    std::cerr << "evp-record: " << e.what() << "\n";
-    return 2;
-  }
-  std::cout << "# evp-record effective config\n" << OptionsToYaml(options) << "\n" << std::flush;
+  CommandLine cli("evp-record", kUsage);
+  cli.Value("--dir", "dir");
+  cli.Value("--prefix", "prefix");
+  cli.Value("--channels", "channels");
+  cli.Value("--split-mb", "split_mb");
+  cli.Value("--lcm-url", "transport.lcm_url");
+  if (const std::optional<int> code = cli.Setup(argc, argv, &options)) return *code;
 
   int status = 0;
   std::vector<std::string> files;
