@@ -46,6 +46,11 @@ foreach(m ${EVP_MODULES})
   endif()
 endforeach()
 
+# The whole system together (needs every module).
+if(EVP_BUILD_TESTS AND NOT EVP_ONLY)
+  add_subdirectory(tests/system)
+endif()
+
 if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt AND NOT EVP_ONLY)
   add_subdirectory(bench)
 endif()

@@ -19,6 +19,7 @@ COMMAND: configure MISSION.yaml | start | stop | resume | enable-estimation |
   wait STATE           sends nothing: waits until TELEMETRY reports the mission state STATE
                        (idle|configured|taking-off|flying|paused|returning|landing|landed|
                        failsafe); exit 0 when reached, 2 on timeout (--timeout)
+  --source SRC         wait: also require the position source SRC (gps|vision|none)
   --pose-timeout S     configure: also send link settings (pose timeout, seconds)
   --telemetry-rate HZ  configure: link telemetry rate (with --pose-timeout; 0 = unchanged)
   --max-image-rate HZ  configure: link image rate (with --pose-timeout; 0 = camera fps)
@@ -33,8 +34,9 @@ acknowledgement in time, 3 bad arguments or mission file, 4 the bus cannot be op
 )";
 
 // `evp-mission wait STATE`: follows TELEMETRY until the drone reports STATE.
-int WaitForState(const std::string& state, const evp::transport::TransportOptions& transport,
-                 double timeout_s) {
+// With `source` non-empty, the position source must also be `source` (gps|vision|none).
+int WaitForState(const std::string& state, const std::string& source,
+                 const evp::transport::TransportOptions& transport, double timeout_s) {
   using namespace evp;
   static const char* kNames[] = {"idle",      "configured", "taking-off", "flying",  "paused",
                                  "returning", "landing",    "landed",     "failsafe"};
@@ -46,26 +48,40 @@ int WaitForState(const std::string& state, const evp::transport::TransportOption
     std::cerr << "evp-mission: unknown state '" << state << "' (see --help)\n";
     return 3;
   }
+  static const char* kSources[] = {"gps", "vision", "none"};  // telemetry_t.SOURCE_*
+  int wanted_source = -1;
+  for (int i = 0; i < 3; ++i) {
+    if (source == kSources[i]) wanted_source = i;
+  }
+  if (!source.empty() && wanted_source < 0) {
+    std::cerr << "evp-mission: unknown position source '" << source << "' (gps|vision|none)\n";
+    return 3;
+  }
   const StopToken stop = InstallShutdownHandlers();
   try {
     transport::Bus bus(transport);
+    // State and source of one message together: state * 16 + source.
     std::atomic<int> current{-1};
     bus.Subscribe<evp::telemetry_t>(channels::kTelemetry,
                                     [&](const evp::telemetry_t& t, const transport::RxInfo&) {
-                                      current = t.mission_state;
+                                      current = t.mission_state * 16 + (t.position_source & 15);
                                     });
     const int64_t deadline = MonotonicUs() + SecondsToUs(timeout_s);
     int last = -2;
     while (!stop.StopRequested() && MonotonicUs() < deadline) {
       bus.HandleFor(100);
-      const int now = current.load();
-      if (now != last && now >= 0 && now < 9) {
-        std::cout << "mission state: " << kNames[now] << "\n" << std::flush;
-        last = now;
+      const int both = current.load();
+      if (both < 0) continue;
+      const int now = both / 16, src = both % 16;
+      if (both != last && now < 9 && src < 3) {
+        std::cout << "mission state: " << kNames[now] << ", position source: " << kSources[src]
+                  << "\n" << std::flush;
+        last = both;
       }
-      if (now == wanted) return 0;
+      if (now == wanted && (wanted_source < 0 || src == wanted_source)) return 0;
     }
-    std::cout << "wait " << state << ": not reached within " << timeout_s << " s\n";
+    std::cout << "wait " << state << (source.empty() ? "" : " on " + source)
+              << ": not reached within " << timeout_s << " s\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "evp-mission: " << e.what() << "\n";
@@ -78,7 +94,7 @@ int WaitForState(const std::string& state, const evp::transport::TransportOption
 int main(int argc, char** argv) {
   using namespace evp;
   transport::TransportOptions transport;
-  std::string command, mission_file, from;
+  std::string command, mission_file, from, source;
   double timeout_s = 5.0, retry_s = 0.5;
   std::optional<flight::LinkSpec> link;
   flight::MissionSpec mission;
@@ -112,6 +128,8 @@ int main(int argc, char** argv) {
         link->max_image_rate_hz = number();
       } else if (a == "--from") {
         from = value();
+      } else if (a == "--source") {
+        source = value();
       } else if (a == "--timeout") {
         timeout_s = number();
       } else if (a == "--retry") {
@@ -131,7 +149,8 @@ int main(int argc, char** argv) {
       }
     }
     if (command.empty()) throw ConfigError("no command (see --help)");
-    if (command == "wait") return WaitForState(mission_file, transport, timeout_s);
+    if (command == "wait") return WaitForState(mission_file, source, transport, timeout_s);
+    if (!source.empty()) throw ConfigError("--source only with wait");
     const std::optional<int> t = flight::CommandTypeFromName(command);
     if (!t) throw ConfigError("unknown command '" + command + "' (see --help)");
     type = *t;
