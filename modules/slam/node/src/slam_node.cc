@@ -1,5 +1,6 @@
 #include "evp/slam_node/slam_node.h"
 
+#include <algorithm>
 #include <cmath>
 #include <thread>
 
@@ -19,6 +20,8 @@ void SlamNodeOptions::Check() const {
   EVP_CONFIG_CHECK(map_period_s > 0, "map_period_s must be > 0");
   EVP_CONFIG_CHECK(map_max_points >= 0, "map_max_points must be >= 0");
   EVP_CONFIG_CHECK(status_period_s > 0, "status_period_s must be > 0");
+  EVP_CONFIG_CHECK(reset_counter_base == "start_time" || reset_counter_base == "zero",
+                   "reset_counter_base must be start_time or zero");
   transport.Check();
 }
 
@@ -98,8 +101,16 @@ slam::Telemetry ToSlamTelemetry(const evp::telemetry_t& msg) {
   return t;
 }
 
+int32_t ResetCounterBase(const SlamNodeOptions& options, int64_t wall_time_us) {
+  if (options.reset_counter_base == "zero") return 0;
+  constexpr int64_t k2020_s = 1577836800;  // 2020-01-01T00:00:00Z
+  // Leaves 2^30 resets of headroom in the int32 counter until 2054.
+  const int64_t s = wall_time_us / 1000000 - k2020_s;
+  return static_cast<int32_t>(std::clamp<int64_t>(s, 0, int64_t{1} << 30));
+}
+
 evp::pose_t MakePose(const slam::TrackResult& r, const evp::image_t& image, int64_t seq,
-                     float processing_ms) {
+                     float processing_ms, int32_t reset_counter_base) {
   evp::pose_t p{};
   p.header.seq = seq;
   p.header.utime = image.header.utime;
@@ -107,7 +118,7 @@ evp::pose_t MakePose(const slam::TrackResult& r, const evp::image_t& image, int6
   p.header.frame_id = r.frame == slam::WorldFrame::kWorldMetric ? "world" : "first_camera";
   p.image_seq = image.header.seq;
   p.tracking_state = static_cast<int8_t>(r.state);
-  p.reset_counter = r.reset_counter;
+  p.reset_counter = reset_counter_base + r.reset_counter;
   p.tracked_features = r.tracked_features;
   p.processing_ms = processing_ms;
   p.position_sigma_m = -1.0f;
@@ -130,7 +141,8 @@ SlamNode::SlamNode(const SlamNodeOptions& options, const slam::SlamOptions& slam
       status_(bus, options.node_name, SecondsToUs(options.status_period_s)),
       slam_(std::make_unique<slam::Slam>(slam_options)),
       images_(static_cast<std::size_t>(options.image_queue_capacity), OverflowPolicy::kDropOldest),
-      commands_(64, OverflowPolicy::kDropOldest) {
+      commands_(64, OverflowPolicy::kDropOldest),
+      reset_counter_base_(ResetCounterBase(options, WallTimeUs())) {
   slam_->SetEnabled(options.start_enabled);
   bus_->Subscribe<evp::image_t>(channels::kImage,
                                 [this](const evp::image_t& m, const transport::RxInfo&) { OnImage(m); },
@@ -228,7 +240,7 @@ void SlamNode::ProcessImage(const QueuedImage& item) {
   }
   const int64_t done_us = MonotonicUs();
   const float processing_ms = static_cast<float>(done_us - item.arrival_us) * 1e-3f;
-  bus_->Publish(channels::kPose, MakePose(r, msg, pose_seq_++, processing_ms));
+  bus_->Publish(channels::kPose, MakePose(r, msg, pose_seq_++, processing_ms, reset_counter_base_));
 
   if (r.timings.mapping_ms > 0) last_mapping_ms_ = r.timings.mapping_ms;
   evp::slam_status_t s{};
@@ -237,7 +249,7 @@ void SlamNode::ProcessImage(const QueuedImage& item) {
   s.header.frame_id = "";
   s.image_seq = msg.header.seq;
   s.tracking_state = static_cast<int8_t>(r.state);
-  s.reset_counter = r.reset_counter;
+  s.reset_counter = reset_counter_base_ + r.reset_counter;
   s.num_keyframes = r.num_keyframes;
   s.num_map_points = r.num_map_points;
   s.tracked_features = r.tracked_features;
@@ -258,7 +270,7 @@ void SlamNode::PublishMap() {
   m.header.utime = snap->utime_us;
   m.header.frame_id = snap->frame == slam::WorldFrame::kWorldMetric ? "world" : "first_camera";
   m.frame_convention = static_cast<int8_t>(snap->frame);
-  m.reset_counter = snap->reset_counter;
+  m.reset_counter = reset_counter_base_ + snap->reset_counter;
   for (const auto& kf : snap->keyframes) {
     evp::keyframe_pose_t k{};
     k.id = kf.id;

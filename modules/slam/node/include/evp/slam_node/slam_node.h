@@ -51,6 +51,12 @@ struct SlamNodeOptions {
   /// node_status_t period, s.
   double status_period_s = 1.0;
   std::string node_name = "evp-slam";
+  /// Where the published reset counter (POSE, SLAM_STATUS, SLAM_MAP) starts: "start_time" =
+  /// the process start in whole seconds since 2020-01-01 UTC, so that a restarted evp-slam (a
+  /// new map, e.g. respawned by procman) continues above the counter of the one it replaces
+  /// and the drone re-aligns its visual frame (true as long as the old process reset fewer
+  /// times than the seconds between the two starts); "zero" = count from 0.
+  std::string reset_counter_base = "start_time";
   transport::TransportOptions transport;
 
   template <class V>
@@ -63,6 +69,7 @@ struct SlamNodeOptions {
     v("start_enabled", start_enabled, "");
     v("status_period_s", status_period_s, "s");
     v("node_name", node_name, "");
+    v("reset_counter_base", reset_counter_base, "start_time | zero");
     v("transport", transport, "");
   }
   void Check() const;
@@ -75,9 +82,14 @@ std::optional<std::string> ApplyConfigure(const evp::mission_cmd_t& cmd, slam::S
 /// Converts TELEMETRY to the SLAM's telemetry sample.
 slam::Telemetry ToSlamTelemetry(const evp::telemetry_t& msg);
 
-/// Builds the POSE message for one tracking result.
+/// Builds the POSE message for one tracking result; `reset_counter_base` is added to the
+/// SLAM's reset counter.
 evp::pose_t MakePose(const slam::TrackResult& r, const evp::image_t& image, int64_t seq,
-                     float processing_ms);
+                     float processing_ms, int32_t reset_counter_base = 0);
+
+/// The reset-counter base of `options.reset_counter_base` for a process started at
+/// `wall_time_us` (microseconds since the epoch).
+int32_t ResetCounterBase(const SlamNodeOptions& options, int64_t wall_time_us);
 
 /// See the file comment.
 class SlamNode {
@@ -110,6 +122,7 @@ class SlamNode {
   std::unique_ptr<slam::Slam> slam_;
   BoundedQueue<QueuedImage> images_;
   BoundedQueue<evp::mission_cmd_t> commands_;
+  int32_t reset_counter_base_ = 0;  // ResetCounterBase at construction
   int64_t pose_seq_ = 0;
   int64_t status_seq_ = 0;
   int64_t map_seq_ = 0;
