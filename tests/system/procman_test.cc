@@ -186,7 +186,7 @@ TEST(ProcmanSystem, OneHostLoneRangerSimMissionFromEvpLocalPmd) {
   ExpectCompletedOnVision(log);
 }
 
-TEST(ProcmanSystem, SlamKilledMidFlightIsRespawnedAndTheFailsafeLandsTheDrone) {
+TEST(ProcmanSystem, SlamKilledMidFlightIsRespawnedAndTheFlightRecovers) {
   if (geteuid() != 0) GTEST_SKIP() << "needs root for ip netns";
   std::string left;
   evp::test::ScopedNetns ns("evp-sys-respawn");
@@ -208,15 +208,13 @@ TEST(ProcmanSystem, SlamKilledMidFlightIsRespawnedAndTheFailsafeLandsTheDrone) {
   // SLAM crashes.
   const int64_t killed_us = WallUs();
   kill(slam[0], SIGKILL);
-  // The deputy respawns it (evp-local.pmd: auto_respawn) ...
+  // The deputy respawns it (evp-local.pmd: auto_respawn).
   EXPECT_TRUE(Eventually([&] {
     const auto now = Running("evp-slam", here);
     return now.size() == 1 && now[0] != slam[0];
   }, 5000)) << sheriff.Output();
-  // ... but the estimate was gone for longer than the mission's estimate_timeout_s: the drone
-  // hovers without a position source, then lands (it does not go back to VISION in flight).
-  EXPECT_EQ(Mission("wait failsafe --source none --timeout 15", &out, ns.Exec()), 0) << out;
-  EXPECT_EQ(Mission("wait landed --timeout 120", &out, ns.Exec()), 0) << out;
+  // The drone either bridges the gap or its failsafe does (asserted below from the recording).
+  EXPECT_EQ(Mission("wait landed --timeout 150", &out, ns.Exec()), 0) << out;
   // The mission command ends with the landing, and with it the script and the sheriff.
   ASSERT_EQ(sheriff.ExitCode(60000), 0) << sheriff.Output();
   EXPECT_NE(sheriff.Output().find("[localhost] mission: Stopped (OK)"), std::string::npos);
@@ -226,27 +224,60 @@ TEST(ProcmanSystem, SlamKilledMidFlightIsRespawnedAndTheFailsafeLandsTheDrone) {
   ASSERT_FALSE(log.empty());
   const FlightRecord rec = ReadFlightLog(log);
   const std::string states = StateNames(rec.States());
-  EXPECT_NE(states.find("FLYING FAILSAFE LANDING LANDED"), std::string::npos) << states;
   const TelemetrySample* landed = rec.First(T::MISSION_LANDED);
-  ASSERT_NE(landed, nullptr);
-  EXPECT_EQ(landed->source, T::SOURCE_NONE);
-  // The respawned SLAM receives the images again and publishes poses, starting a new map.
-  int after = 0, after_tracking = 0, max_reset_before = -1, min_reset_after = 1 << 30;
+  ASSERT_NE(landed, nullptr) << states;
+  // The respawned SLAM receives the images again and builds a new map; its reset counter
+  // continues above the old process's (evp-slam reset_counter_base), so the drone knows the
+  // visual frame changed.
+  auto usable = [](const PoseSample& p) {
+    return p.metric && (p.tracking_state == evp::pose_t::STATE_OK ||
+                        p.tracking_state == evp::pose_t::STATE_RELOCALIZED);
+  };
+  int after = 0, after_usable = 0, max_reset_before = -1, min_reset_after = 1 << 30;
+  int64_t last_old_us = -1, first_new_us = -1;
   for (const auto& p : rec.poses) {
     if (p.log_utime < killed_us) {
       max_reset_before = std::max(max_reset_before, p.reset_counter);
+      if (usable(p)) last_old_us = std::max(last_old_us, p.utime);
       continue;
     }
     ++after;
-    if (p.tracking_state == evp::pose_t::STATE_OK) {
-      ++after_tracking;
-      min_reset_after = std::min(min_reset_after, p.reset_counter);
+    min_reset_after = std::min(min_reset_after, p.reset_counter);
+    if (usable(p)) {
+      ++after_usable;
+      if (first_new_us < 0) first_new_us = p.utime;
     }
   }
-  EXPECT_GT(after, 30) << "the respawned SLAM published no poses";
-  std::cout << "respawn: " << after << " poses from the respawned evp-slam (" << after_tracking
-            << " tracking, lowest reset counter " << min_reset_after << "; before the kill: "
-            << max_reset_before << ")\nstates: " << states << "\n";
+  EXPECT_GT(after, 30) << "the respawned SLAM published (almost) no poses";
+  EXPECT_GT(after_usable, 0) << "the respawned SLAM never tracked";
+  EXPECT_GT(min_reset_after, max_reset_before);
+  ASSERT_GE(last_old_us, 0);
+  // The design (modules/flight/README.md): no usable pose for the mission's estimate_timeout_s
+  // (config/test: 1 s) -> FAILSAFE: hover, then land; a pose with a new reset counter in time
+  // -> the visual frame is re-aligned and the flight goes on on VISION.
+  const double gap_s = first_new_us < 0 ? 1e9 : (first_new_us - last_old_us) * 1e-6;
+  const bool failsafe = states.find("FAILSAFE") != std::string::npos;
+  if (gap_s > 1.0) {
+    EXPECT_TRUE(failsafe) << "no pose for " << gap_s << " s and no failsafe: " << states;
+  } else if (gap_s < 0.7) {  // the 0.3 s margin covers the new pose's processing latency
+    EXPECT_FALSE(failsafe) << "a new pose " << gap_s << " s after the last: " << states;
+  }
+  if (failsafe) {
+    EXPECT_NE(states.find("FLYING FAILSAFE LANDING LANDED"), std::string::npos) << states;
+    EXPECT_EQ(landed->source, T::SOURCE_NONE);
+  } else {
+    EXPECT_NE(states.find("TAKING_OFF FLYING RETURNING LANDING LANDED"), std::string::npos) << states;
+    EXPECT_EQ(landed->source, T::SOURCE_VISION);
+    // Flown home on the new map, re-aligned: landed where it took off.
+    const Eigen::Vector3d off = rec.TruthAt(landed->utime) - rec.truth.front().position_m;
+    EXPECT_LT(off.head<2>().norm(), 2.0) << off.transpose();
+  }
+  std::cout << "respawn: " << after << " poses from the respawned evp-slam (" << after_usable
+            << " usable, first " << gap_s << " s after the last usable pose of the killed one; "
+            << "reset counter " << min_reset_after << " after, " << max_reset_before
+            << " before); " << (failsafe ? "failsafe: hovered and landed on NONE"
+                                         : "no failsafe: re-aligned, went on and landed on VISION")
+            << "\nstates: " << states << "\n";
 }
 
 }  // namespace
