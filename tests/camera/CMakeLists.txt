@@ -20,3 +20,6 @@ if(XVFB_RUN AND Java_JAVAC_EXECUTABLE)
 endif()
 evp_add_test(camera_stream_test SOURCES camera_stream_test.cc
   LINKS evp_camera_node evp_test_support LABELS netns TIMEOUT 120)
+# RTSP against a real GStreamer RTSP server (tests/support/rtsp_server.py); skips without it.
+evp_add_test(camera_rtsp_test SOURCES camera_rtsp_test.cc
+  LINKS evp_camera_node evp_test_support LABELS netns TIMEOUT 120)

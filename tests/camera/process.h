@@ -59,6 +59,8 @@ class Child {
     }
   }
   pid_t pid() const { return pid_; }
+  /// The file the child's stdout goes to.
+  const std::string& out_path() const { return out_; }
   /// Waits up to `timeout_s` until the child's stderr (or stdout) contains `text`.
   bool WaitForOutput(const std::string& text, double timeout_s = 30) {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
