@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -52,6 +53,13 @@ void Progress(int64_t done, int64_t total, const TrackResult& r) {
                static_cast<long long>(done), static_cast<long long>(total), ToString(r.state),
                r.num_keyframes, r.num_map_points);
   std::fflush(stderr);
+}
+
+// CPU time of this process (all threads), milliseconds.
+double ProcessCpuMs() {
+  struct timespec ts;
+  if (::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) != 0) return 0;
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 // Resident set size of this process, MiB (0 if /proc is unavailable).
@@ -186,6 +194,16 @@ std::string StatsToJson(const RunStats& s) {
     o << ",\n  \"mapping_ms_median\": null,\n  \"mapping_ms_mean\": null"
       << ",\n  \"mapping_ms_p95\": null,\n  \"mapping_ms_max\": null";
   }
+  o << ",\n  \"frames_cpu_timed\": " << s.frames_cpu_timed;
+  if (s.frames_cpu_timed > 0) {
+    o << ",\n  \"track_cpu_ms_median\": " << s.track_cpu_ms_median
+      << ",\n  \"track_cpu_ms_p95\": " << s.track_cpu_ms_p95
+      << ",\n  \"keyframe_cpu_ms_median\": " << s.keyframe_cpu_ms_median
+      << ",\n  \"keyframe_cpu_ms_p95\": " << s.keyframe_cpu_ms_p95;
+  } else {
+    o << ",\n  \"track_cpu_ms_median\": null,\n  \"track_cpu_ms_p95\": null"
+      << ",\n  \"keyframe_cpu_ms_median\": null,\n  \"keyframe_cpu_ms_p95\": null";
+  }
   o << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"cpu_s\": " << s.cpu_s
     << ",\n  \"peak_rss_mb\": " << s.peak_rss_mb << ",\n  \"threading\": \"" << s.threading
     << "\",\n  \"format\": \"" << s.format << "\",\n  \"world_frame\": \"" << s.world_frame
@@ -278,20 +296,23 @@ RunStats RunSlam(const RunnerArgs& args) {
   const bool tty = args.progress && ::isatty(2);
   int64_t total = source->Size();
   if (args.max_frames >= 0 && (total < 0 || total > args.max_frames)) total = args.max_frames;
-  std::vector<double> track_ms, mapping_ms;
+  std::vector<double> track_ms, mapping_ms, track_cpu_ms, keyframe_cpu_ms;
   std::size_t next_tm = 0;
   std::ofstream timeline;
   if (!args.timeline.empty()) {
     timeline.open(args.timeline);
     if (!timeline) throw ConfigError(args.timeline + ": cannot write");
-    timeline << "frame,t_s,state,track_ms,mapping_ms,keyframes,map_points,rss_mb,wall_s\n";
+    timeline << "frame,t_s,state,track_ms,mapping_ms,cpu_ms,new_keyframe,keyframes,map_points,"
+                "rss_mb,wall_s\n";
   }
   do {
     if (args.max_frames >= 0 && stats.frames >= args.max_frames) break;
     while (next_tm < telemetry.size() && telemetry[next_tm].utime_us <= sf.utime) {
       slam.AddTelemetry(telemetry[next_tm++]);
     }
+    const double cpu0 = ProcessCpuMs();
     const TrackResult r = slam.TrackImage(sf.image, sf.utime);
+    const double cpu_ms = ProcessCpuMs() - cpu0;
     if (!r.accepted) {
       ++rejected;
       std::cerr << "image " << sf.index << " (" << sf.name << ") rejected: " << r.reject_reason << "\n";
@@ -304,13 +325,20 @@ RunStats RunSlam(const RunnerArgs& args) {
         r.state == TrackingState::kLost) {
       track_ms.push_back(r.timings.extract_ms + r.timings.track_ms);
     }
-    if (r.new_keyframe && options.threading == "sync") mapping_ms.push_back(r.timings.mapping_ms);
+    if (options.threading == "sync") {
+      if (r.new_keyframe) {
+        mapping_ms.push_back(r.timings.mapping_ms);
+        keyframe_cpu_ms.push_back(cpu_ms);
+      } else if (r.state != TrackingState::kInitializing) {
+        track_cpu_ms.push_back(cpu_ms);
+      }
+    }
     if (timeline.is_open()) {
       char row[256];
-      std::snprintf(row, sizeof(row), "%lld,%.6f,%s,%.3f,%.3f,%d,%d,%.1f,%.3f\n",
+      std::snprintf(row, sizeof(row), "%lld,%.6f,%s,%.3f,%.3f,%.3f,%d,%d,%d,%.1f,%.3f\n",
                     static_cast<long long>(r.frame_index), r.utime_us * 1e-6, ToString(r.state),
-                    r.timings.extract_ms + r.timings.track_ms, r.timings.mapping_ms,
-                    r.num_keyframes, r.num_map_points, RssMb(),
+                    r.timings.extract_ms + r.timings.track_ms, r.timings.mapping_ms, cpu_ms,
+                    r.new_keyframe ? 1 : 0, r.num_keyframes, r.num_map_points, RssMb(),
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
       timeline << row;
     }
@@ -352,6 +380,11 @@ RunStats RunSlam(const RunnerArgs& args) {
     for (double v : mapping_ms) msum += v;
     stats.mapping_ms_mean = msum / mapping_ms.size();
   }
+  stats.frames_cpu_timed = static_cast<int64_t>(track_cpu_ms.size() + keyframe_cpu_ms.size());
+  stats.track_cpu_ms_median = Percentile(track_cpu_ms, 0.5);
+  stats.track_cpu_ms_p95 = Percentile(track_cpu_ms, 0.95);
+  stats.keyframe_cpu_ms_median = Percentile(keyframe_cpu_ms, 0.5);
+  stats.keyframe_cpu_ms_p95 = Percentile(keyframe_cpu_ms, 0.95);
   stats.rejected = rejected;
   if (log_source) {
     for (const auto& [name, n] : log_source->counters().Snapshot()) {

@@ -21,7 +21,8 @@ struct RunnerArgs {
   std::string keyframes;        ///< TUM output of keyframes, optional
   std::string stats;            ///< JSON output, optional
   /// CSV output, optional: one line per image (index, capture time, state, tracking and
-  /// inline-mapping ms, keyframes, map points, resident memory, elapsed wall time).
+  /// inline-mapping ms, process CPU ms of the call, new keyframe, keyframes, map points,
+  /// resident memory, elapsed wall time).
   std::string timeline;
   std::string threading;        ///< overrides the config's threading if set
   std::string image_channel = "IMAGE";          ///< lcmlog: the image channel
@@ -50,6 +51,12 @@ struct RunStats {
   /// mapping_keyframes_timed = 0).
   int mapping_keyframes_timed = 0;
   double mapping_ms_median = 0, mapping_ms_mean = 0, mapping_ms_p95 = 0, mapping_ms_max = 0;
+  /// Process CPU time (all threads) per TrackImage call, sync threading only (async: the
+  /// mapping thread's CPU would be mixed in; frames_cpu_timed = 0): frames that made no
+  /// keyframe (tracking alone) and frames that did (tracking + inline local mapping).
+  int64_t frames_cpu_timed = 0;
+  double track_cpu_ms_median = 0, track_cpu_ms_p95 = 0;
+  double keyframe_cpu_ms_median = 0, keyframe_cpu_ms_p95 = 0;
   int64_t rejected = 0;      ///< images the source skipped or the system rejected
   double wall_s = 0;
   double cpu_s = 0;          ///< user + system CPU time of the process (all threads)
