@@ -1,5 +1,7 @@
 # Benchmarks (built only in full builds: the top-level CMakeLists adds bench/ without EVP_ONLY).
-# camera_bench.sh runs evp-camera and evp_lcm_latency_bench.
+# camera_bench.sh runs evp-camera and evp_lcm_latency_bench; run-all runs evp-camera, evp-slam
+# and evp_slam_latency_bench for the IMAGE -> POSE latency.
 if(TARGET evp_camera_node)
   evp_add_app(evp_lcm_latency_bench SOURCES lcm_latency_bench.cc LINKS evp_camera_node)
 endif()
+evp_add_app(evp_slam_latency_bench SOURCES slam_latency_bench.cc LINKS evp_lcmtypes)

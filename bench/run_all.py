@@ -1,0 +1,665 @@
+#!/usr/bin/env python3
+"""EVP benchmark suite (issues 3 and 6): accuracy, speed, scaling and camera figures in one run.
+
+  bench/run-all [--quick] [--build build] [--runs N] [--work DIR] [--out docs/BENCHMARKS.md]
+                [--figures docs/images/bench] [--only accuracy speed latency scaling camera]
+
+Writes docs/BENCHMARKS.md (tables) and the figures in docs/images/bench/ (plus results.json,
+every figure measured). Sections:
+- accuracy: the seed's three field tests as rendered scenarios (config/scenarios/*.yaml,
+  evp-render-flight, telemetry with altitude: metric, aligned SE(3) only) and the crop-rows
+  flight, plus the real KITTI-07 frames (../shared/data/kitti07, Sim(3)); each N runs of
+  evp-slam-run (async local mapping, as evp-slam runs it; N = 5, --quick 1), median and
+  min-max of the ATE RMSE, frames tracked, and the seed's figure beside ours.
+- speed: tracking time per frame (median, p95) from those runs (640x380, 1000 features;
+  KITTI 2000 features), local mapping per keyframe from one sync run each (inline, timed),
+  wall and CPU time, peak memory; end-to-end IMAGE -> POSE latency of the real evp-camera and
+  evp-slam processes over LCM in a private network namespace (bench/slam_latency.sh).
+- scaling: tracking time and memory against flight length (one 10-minute rendered flight,
+  bench/scenarios/long_flight.yaml, per-frame timeline; windows ending at 1, 5, 10 min) and
+  against the number of features (500, 1000, 2000 on its first minute).
+- camera: bench/camera_bench.sh (evp-camera publish rate and CPU, LCM image latency).
+The machine (cores, model, memory) and the load average during the run are recorded; CPU time
+is given beside wall time because the machine may be shared.
+
+A benchmark is not a test: slow or inaccurate figures are reported, never a failure. The exit
+status is non-zero when a program crashes, writes no output, or tracks no frame of a whole
+sequence. KITTI parts skip with a message when the shared data is absent. --quick: 1 run, short
+sequences, for development. Python standard library; matplotlib (python3-matplotlib) for the
+scaling figures if installed.
+"""
+import argparse
+import csv
+import hashlib
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import threading
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.environ.get("EVP_SHARED_DATA", os.path.join(os.path.dirname(ROOT), "shared", "data"))
+
+# name, scenario, seed system's figure (m) or None, what the seed flew
+SCENARIOS = [
+    ("indoor_circle", "config/scenarios/indoor_circle.yaml", 0.166, "indoor circle r = 2.2 m"),
+    ("football_field", "config/scenarios/football_field.yaml", 2.8, "low-texture field ~27 x 28 m"),
+    ("paved_square", "config/scenarios/paved_square.yaml", 1.4, "textured square ~27.5 x 9 m"),
+    ("crop_rows_lawnmower", "config/scenarios/crop_rows_lawnmower.yaml", None, "crop rows 4 x 36 m"),
+]
+LONG_FLIGHT = "bench/scenarios/long_flight.yaml"
+KITTI_CONFIG = "bench/config/kitti07.yaml"
+# Datasets with one extra sync run (local mapping inline: mapping time per keyframe, CPU per frame).
+SYNC_SETS = ("paved_square", "kitti07")
+SECTIONS = ["accuracy", "latency", "scaling", "camera"]
+
+
+class Suite:
+    def __init__(self, a):
+        self.a = a
+        self.bin = os.path.join(a.build, "bin")
+        self.failures = []
+        self.notes = []
+        self.results = {"quick": a.quick, "runs": a.runs}
+        self.loads = []
+        self._stop = threading.Event()
+        self.t0 = time.time()
+
+    # --- helpers -------------------------------------------------------------------------
+    def exe(self, name):
+        return os.path.join(self.bin, name)
+
+    def run(self, cmd, log, env=None):
+        """Runs cmd with stdout+stderr into log; returns (exit code, wall s)."""
+        t = time.time()
+        with open(log, "w") as f:
+            f.write("$ " + " ".join(cmd) + "\n")
+            f.flush()
+            code = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, cwd=ROOT,
+                                  env=env).returncode
+        return code, time.time() - t
+
+    def fail(self, msg):
+        print("run-all: FAILED " + msg, file=sys.stderr, flush=True)
+        self.failures.append(msg)
+
+    def say(self, msg):
+        print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+    def sample_load(self):
+        while not self._stop.wait(5.0):
+            with open("/proc/loadavg") as f:
+                self.loads.append((time.time() - self.t0, float(f.read().split()[0])))
+
+    def machine(self):
+        model = platform.machine()
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+        mem_gb = 0.0
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemTotal"):
+                    mem_gb = int(line.split()[1]) / 1024 / 1024
+        return {"cores": os.cpu_count(), "model": model, "memory_gib": round(mem_gb, 1),
+                "kernel": f"{platform.system()} {platform.release()}"}
+
+    def render(self, name, scenario, max_frames=None):
+        """Renders scenario into the work dir once (kept while the scenario file is unchanged)."""
+        out = os.path.join(self.a.work, "datasets", name)
+        with open(os.path.join(ROOT, scenario), "rb") as f:
+            stamp = hashlib.sha1(f.read() + str(max_frames).encode()).hexdigest()
+        stamp_file = out + ".stamp"
+        if os.path.exists(stamp_file) and open(stamp_file).read() == stamp and \
+                os.path.exists(os.path.join(out, "groundtruth.txt")):
+            return out
+        shutil.rmtree(out, ignore_errors=True)
+        os.makedirs(os.path.dirname(out), exist_ok=True)
+        cmd = [self.exe("evp-render-flight"), "--scenario", os.path.join(ROOT, scenario),
+               "--out", out, "--quiet"]
+        if max_frames:
+            cmd += ["--max-frames", str(max_frames)]
+        self.say(f"rendering {name} ({scenario}{', %d frames' % max_frames if max_frames else ''})")
+        code, wall = self.run(cmd, out + ".render.log")
+        if code != 0 or not os.path.exists(os.path.join(out, "groundtruth.txt")):
+            self.fail(f"{name}: evp-render-flight exit {code} (see {out}.render.log)")
+            return None
+        with open(stamp_file, "w") as f:
+            f.write(stamp)
+        self.say(f"rendered {name} in {wall:.0f} s")
+        return out
+
+    def slam_run(self, tag, dataset, work, threading_mode, extra=(), timeline=False):
+        """One evp-slam-run; returns the stats dict (None on failure, recorded)."""
+        os.makedirs(work, exist_ok=True)
+        traj = os.path.join(work, f"{tag}_trajectory.txt")
+        stats = os.path.join(work, f"{tag}_stats.json")
+        for f in (traj, stats):
+            if os.path.exists(f):
+                os.remove(f)
+        cmd = [self.exe("evp-slam-run"), "--dataset", dataset, "--trajectory", traj,
+               "--stats", stats, "--threading", threading_mode, "--no-progress", "--quiet-config",
+               *extra]
+        if timeline:
+            cmd += ["--timeline", os.path.join(work, f"{tag}_timeline.csv")]
+        log = os.path.join(work, f"{tag}_slam.log")
+        code, wall = self.run(cmd, log)
+        if code != 0 or not os.path.exists(traj) or not os.path.exists(stats):
+            self.fail(f"{os.path.basename(work)} {tag}: evp-slam-run exit {code}, no output or "
+                      f"crash (see {log})")
+            return None
+        with open(stats) as f:
+            s = json.load(f)
+        s["trajectory"] = traj
+        s["log"] = log
+        if s.get("frames_tracked", 0) == 0:
+            self.fail(f"{os.path.basename(work)} {tag}: no frame tracked in the whole sequence")
+            return None
+        return s
+
+    def ate(self, gt_args, traj, align, out_json, plot=None, title=None, plane=None):
+        cmd = [self.exe("evp-eval"), "ate", *gt_args, "--est", traj, "--align", align,
+               "--json", out_json]
+        if plot:
+            cmd += ["--plot", plot, "--title", title]
+            if plane:
+                cmd += ["--plot-plane", plane]
+        code, _ = self.run(cmd, out_json + ".log")
+        if code != 0:
+            self.fail(f"evp-eval on {traj}: exit {code} (see {out_json}.log)")
+            return None
+        with open(out_json) as f:
+            return json.load(f)
+
+    # --- sections ------------------------------------------------------------------------
+    def accuracy(self):
+        a = self.a
+        rows = []
+        sets = []
+        for name, scenario, seed, what in SCENARIOS:
+            ds = self.render(name, scenario, 300 if a.quick else None)
+            if ds:
+                sets.append((name, ds, "se3", seed, what, ["--gt", os.path.join(ds, "groundtruth.txt")], []))
+        kitti = os.path.join(SHARED, "kitti07")
+        if os.path.exists(os.path.join(kitti, "poses.txt")):
+            sets.append(("kitti07", kitti, "sim3", None, "KITTI odometry 07, 160 real frames",
+                         ["--gt", os.path.join(kitti, "poses.txt"), "--gt-format", "kitti",
+                          "--gt-times", os.path.join(kitti, "times.txt")],
+                         ["--config", os.path.join(ROOT, KITTI_CONFIG)]))
+        else:
+            msg = f"KITTI-07 skipped: {kitti} not found (set EVP_SHARED_DATA)"
+            print("run-all: " + msg)
+            self.notes.append(msg)
+        for name, ds, align, seed, what, gt, extra in sets:
+            work = os.path.join(a.work, "accuracy", name)
+            runs = []
+            for k in range(a.runs):
+                s = self.slam_run(f"async{k}", ds, work, "async", extra)
+                if not s:
+                    continue
+                e = self.ate(gt, s["trajectory"], align, os.path.join(work, f"async{k}_ate.json"))
+                if not e:
+                    continue
+                runs.append({"k": k, "stats": s, "ate": e})
+                self.say(f"{name} async run {k}: ATE {e['rmse_m']:.3f} m ({align}), tracked "
+                         f"{s['frames_tracked']}/{s['frames']}, track ms median "
+                         f"{s['track_ms_median']:.1f} p95 {s['track_ms_p95']:.1f}, "
+                         f"{s['wall_s']:.0f} s wall {s['cpu_s']:.0f} s CPU")
+            sync = self.slam_run("sync", ds, work, "sync", extra) if name in SYNC_SETS else None
+            sync_ate = None
+            if sync:
+                sync_ate = self.ate(gt, sync["trajectory"], align, os.path.join(work, "sync_ate.json"))
+                self.say(f"{name} sync run: ATE {sync_ate['rmse_m'] if sync_ate else float('nan'):.3f} m, "
+                         f"mapping ms/keyframe median {sync.get('mapping_ms_median')} "
+                         f"({sync.get('mapping_keyframes_timed')} keyframes)")
+            if not runs:
+                continue
+            rmse = [r["ate"]["rmse_m"] for r in runs]
+            med = statistics.median(rmse)
+            best = min(runs, key=lambda r: abs(r["ate"]["rmse_m"] - med))
+            fig = os.path.join(a.figures, f"{name}_ate.png")
+            self.ate(gt, best["stats"]["trajectory"], align, os.path.join(work, "figure_ate.json"),
+                     plot=fig, title=f"{name}: evp-slam-run async, run {best['k'] + 1} of "
+                     f"{len(runs)} (median ATE)", plane="xz" if name == "kitti07" else None)
+            length = best["ate"]["gt_length_m"]
+            rows.append({
+                "name": name, "what": what, "align": align, "runs": len(runs),
+                "rmse_median_m": med, "rmse_min_m": min(rmse), "rmse_max_m": max(rmse),
+                "rmse_all_m": rmse,
+                "percent_of_path": 100.0 * med / length if length > 0 else None,
+                "path_m": length, "frames": best["stats"]["frames"],
+                "tracked_percent_median": statistics.median(
+                    100.0 * r["stats"]["frames_tracked"] / max(1, r["stats"]["frames"]) for r in runs),
+                "tracked_min": min(r["stats"]["frames_tracked"] for r in runs),
+                "tracked_after_init_percent_median": statistics.median(
+                    100.0 * r["stats"]["frames_tracked"] /
+                    max(1, r["stats"]["frames"] - max(0, r["stats"]["init_frame"])) for r in runs),
+                "init_frame_median": statistics.median(r["stats"]["init_frame"] for r in runs),
+                "resets_max": max(r["stats"].get("resets", 0) for r in runs),
+                "scale_median": statistics.median(r["ate"].get("scale", 1.0) for r in runs),
+                "seed_m": seed,
+                "figure": os.path.relpath(fig, os.path.dirname(a.out)),
+                "track_ms_median": statistics.median(r["stats"]["track_ms_median"] for r in runs),
+                "track_ms_p95": statistics.median(r["stats"]["track_ms_p95"] for r in runs),
+                "track_ms_mean": statistics.median(r["stats"]["track_ms_mean"] for r in runs),
+                "wall_s": statistics.median(r["stats"]["wall_s"] for r in runs),
+                "cpu_s": statistics.median(r["stats"]["cpu_s"] for r in runs),
+                "peak_rss_mb": max(r["stats"]["peak_rss_mb"] for r in runs),
+                "sync": None if not sync else {
+                    "rmse_m": sync_ate["rmse_m"] if sync_ate else None,
+                    "frames_tracked": sync["frames_tracked"], "frames": sync["frames"],
+                    "track_ms_median": sync["track_ms_median"], "track_ms_p95": sync["track_ms_p95"],
+                    "mapping_ms_median": sync.get("mapping_ms_median"),
+                    "mapping_ms_p95": sync.get("mapping_ms_p95"),
+                    "mapping_ms_mean": sync.get("mapping_ms_mean"),
+                    "mapping_keyframes_timed": sync.get("mapping_keyframes_timed"),
+                    "track_cpu_ms_median": sync.get("track_cpu_ms_median"),
+                    "track_cpu_ms_p95": sync.get("track_cpu_ms_p95"),
+                    "keyframe_cpu_ms_median": sync.get("keyframe_cpu_ms_median"),
+                    "keyframes": sync["keyframes"], "wall_s": sync["wall_s"], "cpu_s": sync["cpu_s"]},
+            })
+        self.results["accuracy"] = rows
+
+    def latency(self):
+        a = self.a
+        ds = self.long_dataset()
+        if not ds:
+            return
+        seconds = 15 if a.quick else 60
+        out = os.path.join(a.work, "latency")
+        shutil.rmtree(out, ignore_errors=True)
+        self.say(f"latency: evp-camera -> evp-slam -> POSE for {seconds} s at 30 fps")
+        code, wall = self.run(["bash", os.path.join(ROOT, "bench", "slam_latency.sh"), a.build, ds,
+                               str(seconds), out], os.path.join(a.work, "latency.log"))
+        with open(os.path.join(a.work, "latency.log")) as f:
+            text = f.read()
+        print(text.strip())
+        summary_file = os.path.join(out, "summary.json")
+        if code != 0 or not os.path.exists(summary_file):
+            self.fail(f"latency: bench/slam_latency.sh exit {code} (see {a.work}/latency.log)")
+            return
+        with open(summary_file) as f:
+            summary = json.load(f)
+        if "skipped" in summary:
+            self.notes.append("latency skipped: " + summary["skipped"])
+            self.results["latency"] = summary
+            return
+        with open(os.path.join(out, "latency.json")) as f:
+            summary["listener"] = json.load(f)
+        if summary["listener"]["poses_tracked"] == 0:
+            self.fail("latency: evp-slam tracked no image of the whole stream")
+        self.results["latency"] = summary
+
+    def long_dataset(self):
+        if not hasattr(self, "_long"):
+            self._long = self.render("long_flight", LONG_FLIGHT, 1800 if self.a.quick else None)
+        return self._long
+
+    def scaling(self):
+        a = self.a
+        ds = self.long_dataset()
+        if not ds:
+            return
+        work = os.path.join(a.work, "scaling")
+        self.say("scaling: the long flight, async, with a per-frame timeline")
+        s = self.slam_run("length", ds, work, "async", timeline=True)
+        out = {"dataset": LONG_FLIGHT}
+        if s:
+            e = self.ate(["--gt", os.path.join(ds, "groundtruth.txt")], s["trajectory"], "se3",
+                         os.path.join(work, "length_ate.json"),
+                         plot=os.path.join(a.figures, "long_flight_ate.png"),
+                         title="long_flight: evp-slam-run async")
+            rows = []
+            with open(os.path.join(work, "length_timeline.csv")) as f:
+                rows = list(csv.DictReader(f))
+            t_first = float(rows[0]["t_s"]) if rows else 0.0
+            windows = []
+            minutes = [0.5, 1] if a.quick else [1, 5, 10]
+            for m in minutes:
+                lo, hi = (m - (0.5 if a.quick else 1)) * 60, m * 60
+                win = [r for r in rows if lo <= float(r["t_s"]) - t_first < hi]
+                upto = [r for r in rows if float(r["t_s"]) - t_first < hi]
+                if not win:
+                    continue
+                ms = [float(r["track_ms"]) for r in win if r["state"] in ("OK", "RELOCALIZED", "LOST")]
+                last = upto[-1]
+                windows.append({
+                    "minute": m, "frames": len(win),
+                    "tracked": sum(1 for r in win if r["state"] in ("OK", "RELOCALIZED")),
+                    "track_ms_median": statistics.median(ms) if ms else None,
+                    "track_ms_p95": sorted(ms)[int(0.95 * (len(ms) - 1))] if ms else None,
+                    "rss_mb": float(last["rss_mb"]), "keyframes": int(last["keyframes"]),
+                    "map_points": int(last["map_points"]), "wall_s": float(last["wall_s"])})
+            out.update({"stats": s, "ate": e, "windows": windows})
+            self.plot_timeline(rows, os.path.join(a.figures, "scaling_length.png"))
+        feats = []
+        max_frames = 450 if a.quick else 1800
+        for n in (500, 1000, 2000):
+            cfg = os.path.join(work, f"features{n}.yaml")
+            os.makedirs(work, exist_ok=True)
+            with open(cfg, "w") as f:
+                f.write(f"orb: {{num_features: {n}}}\n")
+            fs = self.slam_run(f"features{n}", ds, work, "async",
+                               ["--config", cfg, "--camera", os.path.join(ds, "camera.yaml"),
+                                "--max-frames", str(max_frames)])
+            if fs:
+                fe = self.ate(["--gt", os.path.join(ds, "groundtruth.txt")], fs["trajectory"], "se3",
+                              os.path.join(work, f"features{n}_ate.json"))
+                feats.append({"features": n, "stats": fs, "ate_m": fe["rmse_m"] if fe else None})
+                self.say(f"features {n}: track ms median {fs['track_ms_median']:.1f} p95 "
+                         f"{fs['track_ms_p95']:.1f}, RSS {fs['peak_rss_mb']:.0f} MiB")
+        out["features"] = feats
+        out["features_frames"] = max_frames
+        self.results["scaling"] = out
+
+    def plot_timeline(self, rows, path):
+        try:
+            import matplotlib
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+        except ImportError:
+            self.notes.append("scaling figure not drawn: python3-matplotlib not installed")
+            return
+        if not rows:
+            return
+        t0 = float(rows[0]["t_s"])
+        t = [(float(r["t_s"]) - t0) / 60 for r in rows]
+        ms = [float(r["track_ms"]) for r in rows]
+        win = 301
+        med = []
+        for i in range(len(ms)):
+            seg = sorted(ms[max(0, i - win // 2): i + win // 2 + 1])
+            med.append(seg[len(seg) // 2])
+        fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+        ax[0].plot(t, ms, ",", color="0.6", label="per frame")
+        ax[0].plot(t, med, color="C0", label="running median (10 s)")
+        ax[0].set_ylabel("tracking ms / frame")
+        ax[0].set_ylim(0, max(5, sorted(ms)[int(0.995 * (len(ms) - 1))] * 1.2))
+        ax[0].legend(loc="upper left")
+        ax[1].plot(t, [float(r["rss_mb"]) for r in rows], color="C1")
+        ax[1].set_ylabel("resident memory MiB")
+        ax[2].plot(t, [int(r["keyframes"]) for r in rows], color="C2", label="keyframes")
+        ax2 = ax[2].twinx()
+        ax2.plot(t, [int(r["map_points"]) for r in rows], color="C3", label="map points")
+        ax[2].set_ylabel("keyframes", color="C2")
+        ax2.set_ylabel("map points", color="C3")
+        ax[2].set_xlabel("flight time, minutes")
+        fig.suptitle("evp-slam-run, async mapping, 640x380, 1000 features: long_flight")
+        fig.tight_layout()
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+
+    def camera(self):
+        a = self.a
+        self.say("camera: bench/camera_bench.sh")
+        log = os.path.join(a.work, "camera_bench.log")
+        code, wall = self.run(["bash", os.path.join(ROOT, "bench", "camera_bench.sh"), a.build,
+                               "1" if a.quick else "3"], log)
+        with open(log) as f:
+            lines = [l.rstrip() for l in f.readlines()[1:]]
+        print("\n".join(lines))
+        if code != 0:
+            self.fail(f"camera: bench/camera_bench.sh exit {code} (see {log})")
+        self.results["camera"] = {"exit": code, "lines": lines}
+
+    # --- report --------------------------------------------------------------------------
+    def write(self):
+        a, r = self.a, self.results
+        m = r["machine"]
+        loads = [l for _, l in self.loads]
+        f = []
+        w = f.append
+        w("# Benchmarks\n")
+        w(f"Generated by `bench/run-all{' --quick' if a.quick else ''}` "
+          f"({r['finished']}, {r['suite_wall_s'] / 60:.0f} min wall, {r['suite_cpu_s'] / 60:.0f} min "
+          f"CPU of all the programs it ran), commit `{r['commit']}`.\n")
+        w(f"**Machine**: {m['cores']} cores, {m['model']}, {m['memory_gib']} GiB, {m['kernel']}. "
+          f"The machine is shared with other work: 1-minute load average during the run "
+          f"min {min(loads) if loads else 0:.1f} / median {statistics.median(loads) if loads else 0:.1f} "
+          f"/ max {max(loads) if loads else 0:.1f} (sampled every 5 s); CPU time is given beside "
+          f"wall time so the figures can be judged.\n")
+        if a.quick:
+            w("> **Quick run** (`--quick`): 1 run per dataset, short sequences; not the published "
+              "figures.\n")
+        for n in self.notes:
+            w(f"> Note: {n}\n")
+        kept = {k: v for k, v in r.get("measured", {}).items() if k not in (a.only or SECTIONS)}
+        if kept:
+            w("> Sections kept from an earlier run of the suite (`--only` ran the others): " +
+              "; ".join(f"{k}: {v}" for k, v in kept.items()) + ".\n")
+        acc = r.get("accuracy", [])
+        if acc:
+            w("## Accuracy\n")
+            w(f"ATE RMSE after alignment (evp-eval ate), median of {a.runs} runs of "
+              "`evp-slam-run --threading async` (local mapping in its own thread, as in evp-slam; "
+              "runs differ through thread timing) with the min - max over the runs. Rendered "
+              "flights (evp-render-flight, 640x380 at 30 fps, 1000 features, altitude and "
+              "attitude telemetry) are metric and aligned rigidly (SE(3), no scale); KITTI-07 "
+              "(real images, no telemetry, up to scale) with Sim(3). \"sync\" is one "
+              "deterministic run with local mapping inline.\n")
+            w("| dataset | seed's test | align | ATE RMSE [m] | min - max [m] | % of path | path [m] | "
+              "frames | tracked | tracked after init | init frame | resets (max) | seed system [m] | "
+              "sync run ATE [m] |")
+            w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+            for x in acc:
+                seed = f"{x['seed_m']:.3f}" if x["seed_m"] is not None else "-"
+                sync = x["sync"]["rmse_m"] if x["sync"] and x["sync"]["rmse_m"] is not None else None
+                w(f"| {x['name']} | {x['what']} | {x['align']} | **{x['rmse_median_m']:.3f}** | "
+                  f"{x['rmse_min_m']:.3f} - {x['rmse_max_m']:.3f} | "
+                  f"{x['percent_of_path']:.2f} | {x['path_m']:.1f} | {x['frames']} | "
+                  f"{x['tracked_percent_median']:.1f} % | {x['tracked_after_init_percent_median']:.1f} % | "
+                  f"{x['init_frame_median']:.0f} | "
+                  f"{x['resets_max']} | {seed} | {'-' if sync is None else f'{sync:.3f}'} |")
+            w("\nThe seed system's figures are its RMS position errors from the real field tests "
+              "(indoor circle, low-texture field, textured square); ours are from rendered flights "
+              "over real ground imagery of the same layout, so they compare the method, not the "
+              "same images.\n")
+            for x in acc:
+                w(f"- {x['name']}: every run's ATE: "
+                  + ", ".join(f"{v:.3f}" for v in x["rmse_all_m"]) + " m; Umeyama scale "
+                  f"(median) {x['scale_median']:.3f}.")
+            w("")
+            for x in acc:
+                w(f"### {x['name']}\n\n![{x['name']}]({x['figure']})\n")
+        w("## Speed\n")
+        if acc:
+            w("### Tracking and local mapping (evp-slam-run)\n")
+            w("Tracking = ORB extraction + pose (motion model / reference keyframe / "
+              "relocalisation + local-map search + motion-only BA) per frame, milliseconds; async "
+              "runs (local mapping running at the same time on the other core), medians over the "
+              "runs of each run's median and p95. Local mapping per keyframe (triangulation, "
+              "fusion, culling, local BA, scale-drift correction) is timed in the sync run, where "
+              "it runs inline. Times are wall-clock inside the process (what a 30 fps stream sees; "
+              "they grow when other work shares the cores); the CPU columns are the process CPU "
+              "time (all threads) of each TrackImage call in the sync run: frames that made no "
+              "keyframe (tracking alone) and keyframe frames (tracking + inline local mapping), "
+              "which depend much less on the load. Wall and CPU seconds are per run (median); the "
+              "real-time budget at 30 fps is 33 ms per frame.\n")
+            w("| dataset | features | frames | track ms median (async) | track ms p95 (async) | "
+              "track CPU ms median / p95 (sync) | local mapping ms / keyframe median (p95, "
+              "keyframes; sync) | keyframe frame CPU ms median (sync) | run wall s | run CPU s | "
+              "frames/s wall | peak RSS MiB |")
+            w("|---|---|---|---|---|---|---|---|---|---|---|---|")
+            for x in acc:
+                feats = 2000 if x["name"] == "kitti07" else 1000
+                s = x["sync"]
+                mp = "-" if not s or s["mapping_ms_median"] is None else \
+                    f"{s['mapping_ms_median']:.1f} ({s['mapping_ms_p95']:.1f}, {s['mapping_keyframes_timed']})"
+                cpu = "-" if not s or s.get("track_cpu_ms_median") is None else \
+                    f"{s['track_cpu_ms_median']:.1f} / {s['track_cpu_ms_p95']:.1f}"
+                kcpu = "-" if not s or s.get("keyframe_cpu_ms_median") is None else \
+                    f"{s['keyframe_cpu_ms_median']:.1f}"
+                w(f"| {x['name']} | {feats} | {x['frames']} | **{x['track_ms_median']:.1f}** | "
+                  f"{x['track_ms_p95']:.1f} | {cpu} | {mp} | {kcpu} | {x['wall_s']:.1f} | {x['cpu_s']:.1f} | "
+                  f"{x['frames'] / max(1e-9, x['wall_s']):.0f} | {x['peak_rss_mb']:.0f} |")
+            w("\nGoals (issue 3): median tracking at most 12 ms at 640x380 with 1000 features with "
+              "local mapping running; at most 20 ms on the KITTI frames (ORB-SLAM2: about 21 ms).\n")
+        lat = r.get("latency")
+        if lat and "listener" in lat:
+            L = lat["listener"]
+            w("### End to end over LCM: evp-camera -> IMAGE -> evp-slam -> POSE\n")
+            w(f"`bench/slam_latency.sh`: evp-camera publishes {lat['frames']} images of the long "
+              f"flight (JPEG q90, 640x380 gray) at 30 fps with wall-clock stamps; evp-slam "
+              "(`config/sim/slam.yaml`: async mapping, 1000 features, input queue of 2, no "
+              "telemetry) tracks them; a listener pairs every POSE with its IMAGE. All inside a "
+              "private network namespace (udpm on loopback). Latency = POSE received - IMAGE "
+              "received by the listener.\n")
+            w("| IMAGE->POSE median ms | p90 | p99 | max | capture->POSE median ms | p99 | images | "
+              "poses | tracked | dropped at 30 fps | evp-slam stop after SIGINT |")
+            w("|---|---|---|---|---|---|---|---|---|---|---|")
+            w(f"| **{L['latency_ms_median']:.1f}** | {L['latency_ms_p90']:.1f} | "
+              f"**{L['latency_ms_p99']:.1f}** | {L['latency_ms_max']:.1f} | "
+              f"{L['capture_latency_ms_median']:.1f} | {L['capture_latency_ms_p99']:.1f} | "
+              f"{L['images']} | {L['poses']} | {L['poses_tracked']} | "
+              f"**{L['dropped']}** ({100.0 * L['dropped'] / max(1, L['images']):.2f} %; evp-slam "
+              f"counted {L['slam_reported_dropped']}) | {lat['slam_stop_s']:.2f} s |\n")
+            w("| process | wall s | CPU s (user + sys) | CPU % of one core | peak RSS MiB |")
+            w("|---|---|---|---|---|")
+            for p in ("camera", "slam"):
+                P = lat[p]
+                cpu = P["user_s"] + P["sys_s"]
+                w(f"| evp-{p} | {P['wall_s']:.1f} | {cpu:.1f} ({P['user_s']:.1f} + {P['sys_s']:.1f}) | "
+                  f"{100 * cpu / max(1e-9, P['wall_s']):.0f} % | {P['peak_rss_kb'] / 1024:.0f} |")
+            w(f"\nLoad average at the end of this part: {lat['load']}.\n")
+        elif lat:
+            w(f"End-to-end latency: skipped ({lat.get('skipped')}).\n")
+        sc = r.get("scaling")
+        if sc and sc.get("windows"):
+            s = sc["stats"]
+            w("## Scaling\n")
+            w(f"### Flight length\n\nOne run of `evp-slam-run --threading async --timeline` over "
+              f"`{LONG_FLIGHT}` ({s['frames']} frames, {s['frames_tracked']} tracked, "
+              f"{s['resets']} resets, ATE (SE(3)) {sc['ate']['rmse_m'] if sc.get('ate') else float('nan'):.3f} m "
+              f"over {sc['ate']['gt_length_m'] if sc.get('ate') else 0:.0f} m; {s['wall_s']:.0f} s "
+              f"wall, {s['cpu_s']:.0f} s CPU). Tracking time over the minute ending at each mark "
+              f"and memory, keyframes and map points at the mark:\n")
+            w("| flight time | track ms median | track ms p95 | tracked in window | resident MiB | "
+              "keyframes | map points |")
+            w("|---|---|---|---|---|---|---|")
+            for x in sc["windows"]:
+                med = "-" if x["track_ms_median"] is None else f"{x['track_ms_median']:.1f}"
+                p95 = "-" if x["track_ms_p95"] is None else f"{x['track_ms_p95']:.1f}"
+                w(f"| {x['minute']} min | {med} | {p95} | {x['tracked']}/{x['frames']} | "
+                  f"{x['rss_mb']:.0f} | {x['keyframes']} | {x['map_points']} |")
+            w(f"\nPeak RSS of the whole run: {s['peak_rss_mb']:.0f} MiB. Without loop closing or "
+              "map pruning of old areas, the map keeps every keyframe not culled as redundant.\n")
+            if os.path.exists(os.path.join(a.figures, "scaling_length.png")):
+                w(f"![scaling]({os.path.relpath(os.path.join(a.figures, 'scaling_length.png'), os.path.dirname(a.out))})\n")
+            w(f"![long flight]({os.path.relpath(os.path.join(a.figures, 'long_flight_ate.png'), os.path.dirname(a.out))})\n")
+        if sc and sc.get("features"):
+            w(f"### Number of features\n\nThe first {sc['features_frames']} frames of the long "
+              "flight, async, `orb.num_features` set by a config file:\n")
+            w("| features | track ms median | track ms p95 | tracked | keyframes | map points | "
+              "ATE SE(3) m | wall s | CPU s | peak RSS MiB |")
+            w("|---|---|---|---|---|---|---|---|---|---|")
+            for x in sc["features"]:
+                s = x["stats"]
+                ate = "-" if x["ate_m"] is None else f"{x['ate_m']:.3f}"
+                w(f"| {x['features']} | {s['track_ms_median']:.1f} | {s['track_ms_p95']:.1f} | "
+                  f"{s['frames_tracked']}/{s['frames']} | {s['keyframes']} | {s['map_points']} | "
+                  f"{ate} | {s['wall_s']:.1f} | {s['cpu_s']:.1f} | {s['peak_rss_mb']:.0f} |")
+            w("")
+        cam = r.get("camera")
+        if cam:
+            w("## Camera (bench/camera_bench.sh)\n")
+            w("evp-camera publishing a folder of 640x380 JPEGs as fast as possible on one core, and "
+              "the LCM loopback latency of an image message (evp_lcm_latency_bench), in a private "
+              "network namespace:\n")
+            w("```")
+            w("\n".join(cam["lines"]))
+            w("```\n")
+        if self.failures:
+            w("## Failed runs\n")
+            for x in self.failures:
+                w(f"- {x}")
+            w("")
+        w("## Reproduce\n")
+        w("```sh\ncmake -S . -B build -DCMAKE_BUILD_TYPE=Release\ncmake --build build -j2 --target "
+          "evp-slam-run evp-render-flight evp-eval evp-camera evp-slam evp_slam_latency_bench "
+          "evp_lcm_latency_bench\nbench/run-all            # as root for the LCM parts; "
+          "--quick for a short check\n```\n")
+        w("Every run's inputs and outputs (rendered datasets, trajectories, stats JSON, logs) stay "
+          f"in the work folder (`{a.work}`); all the figures above are in "
+          f"`{os.path.relpath(os.path.join(a.figures, 'results.json'), ROOT)}`.\n")
+        with open(a.out, "w") as fh:
+            fh.write("\n".join(f))
+
+    def main(self):
+        a = self.a
+        for exe in ("evp-render-flight", "evp-slam-run", "evp-eval"):
+            if not os.path.exists(self.exe(exe)):
+                sys.exit(f"run-all: {self.exe(exe)} missing (build first, see --help)")
+        os.makedirs(a.work, exist_ok=True)
+        os.makedirs(a.figures, exist_ok=True)
+        self.results["machine"] = self.machine()
+        sampler = threading.Thread(target=self.sample_load, daemon=True)
+        sampler.start()
+        with open("/proc/loadavg") as f:
+            self.loads.append((0.0, float(f.read().split()[0])))
+        self.say(f"run-all: {self.results['machine']}, work {a.work}, {a.runs} runs"
+                 f"{', quick' if a.quick else ''}")
+        sections = a.only or SECTIONS
+        previous = os.path.join(a.figures, "results.json")
+        if a.only and os.path.exists(previous):
+            # Keep the other sections of the previous run (marked with when they were measured).
+            with open(previous) as f:
+                old = json.load(f)
+            if old.get("quick") == a.quick:
+                for name in SECTIONS:
+                    if name not in sections and name in old:
+                        self.results[name] = old[name]
+                        self.results.setdefault("measured", {})[name] = \
+                            old.get("measured", {}).get(name, old.get("finished", "?"))
+        commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
+                                capture_output=True, text=True).stdout.strip() or "?"
+        for name in sections:
+            getattr(self, name)()
+            self.results.setdefault("measured", {})[name] = \
+                f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, commit {commit}"
+        self._stop.set()
+        c = os.times()
+        self.results["suite_cpu_s"] = c.children_user + c.children_system
+        self.results["suite_wall_s"] = time.time() - self.t0
+        self.results["finished"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+        self.results["load_samples"] = self.loads
+        self.results["failures"] = self.failures
+        self.results["notes"] = self.notes
+        self.results["commit"] = commit
+        with open(os.path.join(a.figures, "results.json"), "w") as f:
+            json.dump(self.results, f, indent=1, default=str)
+        self.write()
+        self.say(f"run-all: wrote {a.out} and {a.figures}/ in {self.results['suite_wall_s'] / 60:.1f} "
+                 f"min ({self.results['suite_cpu_s'] / 60:.1f} min CPU)")
+        for x in self.failures:
+            print("run-all: FAILED " + x, file=sys.stderr)
+        return 1 if self.failures else 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="1 run, short sequences")
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--runs", type=int, default=None, help="runs per dataset (5; --quick 1)")
+    ap.add_argument("--work", default=None, help="work folder (/tmp/evp-bench[-quick])")
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "BENCHMARKS.md"))
+    ap.add_argument("--figures", default=os.path.join(ROOT, "docs", "images", "bench"))
+    ap.add_argument("--only", nargs="*", choices=["accuracy", "latency", "scaling", "camera"])
+    a = ap.parse_args()
+    a.build = os.path.abspath(a.build)
+    if a.runs is None:
+        a.runs = 1 if a.quick else 5
+    if a.work is None:
+        a.work = "/tmp/evp-bench-quick" if a.quick else "/tmp/evp-bench"
+    a.out = os.path.abspath(a.out)
+    a.figures = os.path.abspath(a.figures)
+    return Suite(a).main()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
