@@ -20,13 +20,13 @@ namespace {
 using T = evp::telemetry_t;
 
 // Bounds of the pose error (evp-eval ate, SE(3) alignment, over the whole recording), from
-// measured runs of this test on the development machine (see tests/system/README.md: ATE RMSE
-// 0.05-0.12 m, max 0.2-0.5 m over ~70 m of path) with a wide margin for a loaded 2-core CI
-// machine, where SLAM drops images and tracks with fewer keyframes.
+// measured runs of this test on a loaded 2-core machine (tests/system/README.md: ATE RMSE
+// 0.09-0.20 m, max 0.29-0.54 m over ~59 m of path), with a margin of 2.5x (RMSE) and 3.7x
+// (max) for CI, where SLAM drops more images.
 constexpr double kMaxAteRmse_m = 0.5;
 constexpr double kMaxPoseError_m = 2.0;
 // The drone flies home on the estimate and lands there: the true touchdown point must be close
-// to the take-off point (drift of the estimate plus controller error).
+// to the take-off point (drift of the estimate plus controller error; measured 0.62-1.06 m).
 constexpr double kMaxLandingOffset_m = 2.0;
 
 /// The four long-running programs of the simulated flight, started in the order a deployment
