@@ -1,5 +1,9 @@
 // The whole system on 160 real frames of KITTI 07 (../shared/data/kitti07): initialisation,
-// tracking rate, ATE after Sim(3) alignment, tracking time. Skips when the data is absent.
+// tracking rate, ATE after Sim(3) alignment, tracking time; with local mapping inline (sync,
+// deterministic) and in its own thread (async, what evp-slam runs). Skips when the data is absent.
+// EVP_KITTI_DUMP=FILE writes, per tracked frame, the aligned estimate, the truth and the error
+// (columns: utime_us ex ey ez tx ty tz err_m), and EVP_KITTI_SETTINGS=FILE.yaml loads SLAM
+// options on top of the test's, for diagnosis.
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -33,9 +37,17 @@ double P95(std::vector<double> v) {
   return v.empty() ? 0 : v[static_cast<std::size_t>(0.95 * (v.size() - 1))];
 }
 
-TEST(Kitti07, InitTrackAteAndTime) {
-  const std::string dir = KittiDir();
-  if (dir.empty()) GTEST_SKIP() << "kitti07 not found (EVP_SHARED_DATA)";
+struct KittiRun {
+  int init = -1;
+  double tracked_pct = 0;
+  double ate_m = 0;
+  double length_m = 0;
+  std::size_t poses = 0;
+};
+
+// Runs the 160 frames through a Slam with `threading` and prints the figures.
+KittiRun RunKitti(const std::string& dir, const std::string& threading) {
+  KittiRun run;
   std::vector<double> times;
   {
     std::ifstream in(dir + "/times.txt");
@@ -53,7 +65,8 @@ TEST(Kitti07, InitTrackAteAndTime) {
       gt.emplace_back(m[3], m[7], m[11]);
     }
   }
-  ASSERT_EQ(times.size(), gt.size());
+  EXPECT_EQ(times.size(), gt.size());
+  if (times.size() != gt.size()) return run;
   SlamOptions o;
   LoadKittiCalib(dir + "/calib.txt", &o.camera);
   o.camera.width = 1226;
@@ -61,50 +74,104 @@ TEST(Kitti07, InitTrackAteAndTime) {
   o.orb.num_features = 2000;
   o.orb.scale_factor = 1.2;
   o.orb.num_levels = 8;
+  o.threading = threading;
+  // A forward-looking car camera: the road plane is not facing the camera, so the downward-camera
+  // rule that resolves the homography's two-fold ambiguity (plane normal near the optical axis)
+  // must be off. With it on, frames 0-2 initialise on the wrong homography solution (motion
+  // along the plane normal, i.e. vertical) and the ATE is 0.82 %.
+  o.init.two_view.max_plane_tilt_deg = 0;
+  if (const char* extra = std::getenv("EVP_KITTI_SETTINGS")) LoadEvpSettings(extra, &o);
   Slam slam(o);
-  int init = -1, tracked_after = 0, after = 0;
+  int tracked_after = 0, after = 0;
   std::vector<double> ms;
   for (std::size_t i = 0; i < times.size(); ++i) {
-    char name[32];
+    char name[64];
     std::snprintf(name, sizeof(name), "/image_0/%06zu.png", i);
     const cv::Mat img = cv::imread(dir + name, cv::IMREAD_GRAYSCALE);
-    ASSERT_FALSE(img.empty()) << name;
+    EXPECT_FALSE(img.empty()) << name;
+    if (img.empty()) return run;
     const TrackResult r = slam.TrackImage(img, static_cast<int64_t>(times[i] * 1e6 + 0.5));
-    ASSERT_TRUE(r.accepted) << r.reject_reason;
-    if (r.initialized_now && init < 0) init = static_cast<int>(i);
-    if (init >= 0 && static_cast<int>(i) > init) {
+    EXPECT_TRUE(r.accepted) << r.reject_reason;
+    if (r.initialized_now && run.init < 0) run.init = static_cast<int>(i);
+    if (run.init >= 0 && static_cast<int>(i) > run.init) {
       ++after;
       tracked_after += r.pose_valid;
       ms.push_back(r.timings.extract_ms + r.timings.track_ms);
     }
   }
+  slam.WaitForMapping();
   const auto traj = slam.Trajectory();
   std::vector<Eigen::Vector3d> est, truth;
+  std::vector<int64_t> utimes;
   for (const auto& e : traj) {
     const auto it = std::min_element(times.begin(), times.end(), [&](double a, double b) {
       return std::abs(a * 1e6 - e.utime_us) < std::abs(b * 1e6 - e.utime_us);
     });
     est.push_back(e.world_from_camera.translation());
     truth.push_back(gt[it - times.begin()]);
+    utimes.push_back(e.utime_us);
   }
-  ASSERT_GE(est.size(), 3u);
+  run.poses = est.size();
+  if (est.size() < 3) return run;
   const auto ate = test::AteSim3(est, truth);
-  const double length = test::PathLength(gt);
-  const double tracked_pct = after ? 100.0 * tracked_after / after : 0;
-  std::printf("KITTI07: init frame %d, tracked %d/%d after init (%.1f%%), %zu poses, ATE %.3f m "
+  run.length_m = test::PathLength(gt);
+  run.ate_m = ate.rmse_m;
+  run.tracked_pct = after ? 100.0 * tracked_after / after : 0;
+  if (const char* dump = std::getenv("EVP_KITTI_DUMP")) {
+    std::ofstream out(std::string(dump) + "." + threading);
+    for (std::size_t i = 0; i < est.size(); ++i) {
+      const Eigen::Vector3d a = ate.scale * ate.rotation * est[i] + ate.translation;
+      out << utimes[i] << ' ' << a.transpose() << ' ' << truth[i].transpose() << ' '
+          << (a - truth[i]).norm() << '\n';
+    }
+  }
+  std::printf("KITTI07 %s: init frame %d, tracked %d/%d after init (%.1f%%), %zu poses, ATE %.3f m "
               "(%.3f%% of %.1f m, scale %.3f), track ms median %.1f p95 %.1f, %d keyframes, %d "
-              "resets\n",
-              init, tracked_after, after, tracked_pct, est.size(), ate.rmse_m,
-              100 * ate.rmse_m / length, length, ate.scale, Median(ms), P95(ms),
-              static_cast<int>(slam.Snapshot()->keyframes.size()), slam.reset_counter());
-  ASSERT_GE(init, 0);
-  EXPECT_LE(init, 20);
-  EXPECT_GE(tracked_pct, 95.0);
-  // Regression bound, NOT the goal: issue 3 asks for ATE <= 0.4 % of the distance (ORB-SLAM2:
-  // about 0.3 %); this build reaches 0.82 % (0.742 m of 90.6 m), so the goal is open and this
-  // bound only catches the estimate getting worse. Tracking time is measured by the benchmark
-  // (bench/), not asserted here: a loaded CI machine must not fail a correctness test.
-  EXPECT_LE(ate.rmse_m, 0.010 * length);
+              "map points, %d resets\n",
+              threading.c_str(), run.init, tracked_after, after, run.tracked_pct, est.size(),
+              ate.rmse_m, 100 * ate.rmse_m / run.length_m, run.length_m, ate.scale, Median(ms),
+              P95(ms), static_cast<int>(slam.Snapshot()->keyframes.size()),
+              static_cast<int>(slam.Snapshot()->points.size()), slam.reset_counter());
+  const auto& c = slam.counters();
+  const double kfs = std::max<int64_t>(1, c.Get("mapping.keyframes"));
+  std::printf("KITTI07 %s mapping: %lld keyframes, ms per keyframe: total %.1f, triangulation "
+              "%.1f, fuse %.1f, local BA %.1f (%lld aborted), culling %.1f\n",
+              threading.c_str(), static_cast<long long>(c.Get("mapping.keyframes")),
+              c.Get("mapping.us.total") / 1e3 / kfs, c.Get("mapping.us.triangulation") / 1e3 / kfs,
+              c.Get("mapping.us.fuse") / 1e3 / kfs, c.Get("mapping.us.ba") / 1e3 / kfs,
+              static_cast<long long>(c.Get("mapping.ba_aborted")),
+              (c.Get("mapping.us.cull_points") + c.Get("mapping.us.cull_keyframes")) / 1e3 / kfs);
+  return run;
+}
+
+TEST(Kitti07, InitTrackAteAndTime) {
+  const std::string dir = KittiDir();
+  if (dir.empty()) GTEST_SKIP() << "kitti07 not found (EVP_SHARED_DATA)";
+  const KittiRun run = RunKitti(dir, "sync");
+  ASSERT_GE(run.poses, 3u);
+  ASSERT_GE(run.init, 0);
+  EXPECT_LE(run.init, 20);
+  EXPECT_GE(run.tracked_pct, 95.0);
+  // The goal of issue 3: ATE <= 0.4 % of the distance (ORB-SLAM2: about 0.3 %). This build:
+  // 0.305 m = 0.336 % of 90.6 m. Tracking time is measured by the benchmark (bench/), not
+  // asserted here: a loaded CI machine must not fail a correctness test.
+  EXPECT_LE(run.ate_m, 0.004 * run.length_m);
+}
+
+// Production mode: local mapping in its own thread (what evp-slam runs). Keyframe decisions
+// depend on thread timing, so the accuracy bound is a regression bound, wider than sync's.
+TEST(Kitti07, AsyncMappingTracksAsWell) {
+  const std::string dir = KittiDir();
+  if (dir.empty()) GTEST_SKIP() << "kitti07 not found (EVP_SHARED_DATA)";
+  const KittiRun run = RunKitti(dir, "async");
+  ASSERT_GE(run.poses, 3u);
+  ASSERT_GE(run.init, 0);
+  EXPECT_LE(run.init, 20);
+  EXPECT_GE(run.tracked_pct, 95.0);
+  // Regression bound: which frames become keyframes depends on when the mapper is idle, so the
+  // ATE varies from run to run (measured 0.30 % .. 0.45 % on a loaded 2-core machine); 0.6 %
+  // catches a real regression without failing on thread timing. The goal (0.4 %) is sync's.
+  EXPECT_LE(run.ate_m, 0.006 * run.length_m);
 }
 
 }  // namespace

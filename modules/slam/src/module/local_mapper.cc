@@ -67,7 +67,14 @@ BundleProblem MakeBundleProblem(const Map& map, const std::vector<KeyFrameId>& f
 
 MappingStats LocalMapper::Process(KeyFrameId kf, const std::atomic<bool>* abort_ba,
                                   const std::atomic<int64_t>* map_epoch) {
-  const auto t0 = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto lap = [t = t0]() mutable {
+    const auto now = Clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - t).count();
+    t = now;
+    return ms;
+  };
   MappingStats stats;
   {
     std::lock_guard<std::mutex> lock(map_->mutex());
@@ -75,23 +82,27 @@ MappingStats LocalMapper::Process(KeyFrameId kf, const std::atomic<bool>* abort_
     // Points the new keyframe observes that it did not create are settled; new ones come below.
     stats.culled_points = CullRecentPoints(map_, &recent_, kf, options_.culling);
   }
+  stats.cull_points_ms = lap();
   {
     std::lock_guard<std::mutex> lock(map_->mutex());
     stats.new_points = CreateNewPoints(kf);
   }
+  stats.triangulation_ms = lap();
   {
     std::lock_guard<std::mutex> lock(map_->mutex());
     stats.fused_points = Fuse(kf);
   }
-  if (options_.local_ba) {
-    stats.ba_run = LocalBundleAdjust(kf, abort_ba, map_epoch, &stats.ba_outliers);
+  stats.fuse_ms = lap();
+  if (options_.local_ba && !(abort_ba && abort_ba->load())) {
+    stats.ba_run = LocalBundleAdjust(kf, abort_ba, map_epoch, &stats.ba_outliers, &stats.ba_aborted);
   }
+  stats.ba_ms = lap();
   {
     std::lock_guard<std::mutex> lock(map_->mutex());
     stats.culled_keyframes = CullRedundantKeyFrames(map_, kf, options_.culling);
   }
-  stats.duration_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  stats.cull_keyframes_ms = lap();
+  stats.duration_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   return stats;
 }
 
@@ -245,7 +256,8 @@ int LocalMapper::Fuse(KeyFrameId kf_id) {
 }
 
 bool LocalMapper::LocalBundleAdjust(KeyFrameId kf_id, const std::atomic<bool>* abort,
-                                    const std::atomic<int64_t>* epoch, int* outliers) {
+                                    const std::atomic<int64_t>* epoch, int* outliers,
+                                    bool* aborted) {
   BundleProblem problem;
   std::vector<std::pair<KeyFrameId, MapPointId>> obs_ids;
   int64_t epoch_before = epoch ? epoch->load() : 0;
@@ -275,6 +287,7 @@ bool LocalMapper::LocalBundleAdjust(KeyFrameId kf_id, const std::atomic<bool>* a
     problem = MakeBundleProblem(*map_, free, fixed, &obs_ids);
   }
   const auto result = LocalBundleAdjustment(options_.ba, problem, abort);
+  *aborted = result.aborted;
   if (!result.success) return false;
   std::lock_guard<std::mutex> lock(map_->mutex());
   if (epoch && epoch->load() != epoch_before) return false;  // the map moved meanwhile

@@ -87,8 +87,7 @@ void Slam::MapperLoop() {
     abort_ba_ = false;
     const MappingStats stats = mapper_->Process(*kf, &abort_ba_, &map_epoch_);
     AfterKeyFrame(*kf);
-    counters_.Add("mapping.keyframes");
-    (void)stats;
+    CountMapping(stats);
     {
       std::lock_guard<std::mutex> lock(idle_mutex_);
       mapper_busy_ = false;
@@ -98,6 +97,19 @@ void Slam::MapperLoop() {
   std::lock_guard<std::mutex> lock(idle_mutex_);
   mapper_busy_ = false;
   idle_cv_.notify_all();
+}
+
+void Slam::CountMapping(const MappingStats& stats) {
+  const auto us = [](double ms) { return static_cast<int64_t>(ms * 1000.0 + 0.5); };
+  counters_.Add("mapping.keyframes");
+  counters_.Add("mapping.us.total", us(stats.duration_ms));
+  counters_.Add("mapping.us.cull_points", us(stats.cull_points_ms));
+  counters_.Add("mapping.us.triangulation", us(stats.triangulation_ms));
+  counters_.Add("mapping.us.fuse", us(stats.fuse_ms));
+  counters_.Add("mapping.us.ba", us(stats.ba_ms));
+  counters_.Add("mapping.us.cull_keyframes", us(stats.cull_keyframes_ms));
+  counters_.Add("mapping.new_points", stats.new_points);
+  if (stats.ba_aborted) counters_.Add("mapping.ba_aborted");
 }
 
 void Slam::WaitForMapping() {
@@ -271,7 +283,7 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
       queue_->Push(new_kf);
     } else {
       const auto t2 = std::chrono::steady_clock::now();
-      mapper_->Process(new_kf, nullptr, &map_epoch_);
+      CountMapping(mapper_->Process(new_kf, nullptr, &map_epoch_));
       AfterKeyFrame(new_kf);
       r.timings.mapping_ms = MsSince(t2);
     }

@@ -9,7 +9,11 @@ namespace evp::slam {
 
 /// Thresholds of the keyframe decision.
 struct KeyFrameDecisionOptions {
-  int min_frames = 3;              ///< frames since the last keyframe before one may be made when mapping is idle (KITTI 07: 0 -> 1.4 %, 3 -> 0.8 % ATE)
+  /// Frames since the last keyframe before one may be made when mapping is idle. ORB-SLAM uses
+  /// 0; in sync mode (mapping always idle) that makes nearly every frame a keyframe. KITTI 07
+  /// (tests/slam/kitti_test.cc), ATE % of distance sync / async: 0 -> 0.32 / 0.37,
+  /// 2 -> 0.34 / 0.30, 3 -> 0.39 / 0.36.
+  int min_frames = 2;
   int max_frames = 10;             ///< frames since the last keyframe after which one is due (about the frame rate)
   double reference_ratio = 0.9;    ///< make one if tracked inliers < ratio * points of the reference keyframe
   int min_inliers = 15;            ///< never from a frame tracking fewer inliers than this

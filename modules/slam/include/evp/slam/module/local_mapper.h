@@ -69,7 +69,13 @@ struct MappingStats {
   int ba_outliers = 0;
   int culled_keyframes = 0;
   bool ba_run = false;
-  double duration_ms = 0;
+  bool ba_aborted = false;  ///< the bundle adjustment was cut short (new keyframe waiting)
+  double duration_ms = 0;       ///< the whole step, wall time
+  double cull_points_ms = 0;    ///< recent-point culling
+  double triangulation_ms = 0;  ///< new points with the covisible keyframes
+  double fuse_ms = 0;           ///< duplicate fusion
+  double ba_ms = 0;             ///< local bundle adjustment (copy, solve, write back)
+  double cull_keyframes_ms = 0; ///< redundant keyframe culling
 };
 
 class LocalMapper {
@@ -95,7 +101,7 @@ class LocalMapper {
   int Fuse(KeyFrameId kf);
   int FuseInto(KeyFrameId target, const std::vector<MapPointId>& points);
   bool LocalBundleAdjust(KeyFrameId kf, const std::atomic<bool>* abort,
-                         const std::atomic<int64_t>* epoch, int* outliers);
+                         const std::atomic<int64_t>* epoch, int* outliers, bool* aborted);
 
   MappingOptions options_;
   MatcherOptions matcher_;

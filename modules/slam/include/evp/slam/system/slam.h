@@ -137,7 +137,9 @@ class Slam {
   /// Keyframe poses of the current map, by id. Any thread.
   std::vector<TrajectoryEntry> KeyFrameTrajectory() const;
 
-  /// Rejections by reason ("rejected.image.empty", ...), resets, relocalisations, ...
+  /// Rejections by reason ("rejected.image.empty", ...), resets, relocalisations, mapping
+  /// steps ("mapping.keyframes") and their summed wall time per step in microseconds
+  /// ("mapping.us.total", "mapping.us.triangulation", "mapping.us.fuse", "mapping.us.ba", ...).
   const Counters& counters() const { return counters_; }
   SlamOptions options() const;
   int reset_counter() const { return reset_counter_; }
@@ -160,6 +162,8 @@ class Slam {
   FeaturesPtr Extract(const cv::Mat& gray, bool initializing);
   bool CreateInitialMap(const InitialTwoView& init, Frame* current);
   void AfterKeyFrame(KeyFrameId kf);
+  /// Adds a mapping step's figures to the counters (mapping.keyframes, mapping.us.<step>, ...).
+  void CountMapping(const MappingStats& stats);
   void ApplySimilarityLocked(const MapSimilarity& sim);
   void ApplyPendingLocked();
   WorldFrame world_frame() const {
