@@ -1,6 +1,7 @@
 // evp-mission: sends one MISSION_CMD and waits for its acknowledgement.
 #include <atomic>
 #include <iostream>
+#include <mutex>
 #include <string>
 
 #include "evp/common/log.h"
@@ -20,6 +21,8 @@ COMMAND: configure MISSION.yaml | start | stop | resume | enable-estimation |
                        (idle|configured|taking-off|flying|paused|returning|landing|landed|
                        failsafe); exit 0 when reached, 2 on timeout (--timeout)
   --source SRC         wait: also require the position source SRC (gps|vision|none)
+  --images N           wait: also require N IMAGE messages seen by the drone (TELEMETRY
+                       images_sent: the camera streams)
   --pose-timeout S     configure: also send link settings (pose timeout, seconds)
   --telemetry-rate HZ  configure: link telemetry rate (with --pose-timeout; 0 = unchanged)
   --max-image-rate HZ  configure: link image rate (with --pose-timeout; 0 = camera fps)
@@ -33,9 +36,10 @@ Prints "accepted" or "refused: <reason>". Exit status: 0 accepted, 1 refused, 2 
 acknowledgement in time, 3 bad arguments or mission file, 4 the bus cannot be opened.
 )";
 
-// `evp-mission wait STATE`: follows TELEMETRY until the drone reports STATE.
-// With `source` non-empty, the position source must also be `source` (gps|vision|none).
-int WaitForState(const std::string& state, const std::string& source,
+// `evp-mission wait STATE`: follows TELEMETRY until the drone reports STATE. With `source`
+// non-empty, the position source must also be `source` (gps|vision|none); with `min_images` > 0,
+// the drone must also have seen that many IMAGE messages on the bus (the camera streams).
+int WaitForState(const std::string& state, const std::string& source, int64_t min_images,
                  const evp::transport::TransportOptions& transport, double timeout_s) {
   using namespace evp;
   static const char* kNames[] = {"idle",      "configured", "taking-off", "flying",  "paused",
@@ -60,28 +64,46 @@ int WaitForState(const std::string& state, const std::string& source,
   const StopToken stop = InstallShutdownHandlers();
   try {
     transport::Bus bus(transport);
-    // State and source of one message together: state * 16 + source.
-    std::atomic<int> current{-1};
+    struct Seen {
+      int state = -1, source = -1;
+      int64_t images = 0;
+    };
+    std::mutex mutex;
+    Seen latest;
     bus.Subscribe<evp::telemetry_t>(channels::kTelemetry,
                                     [&](const evp::telemetry_t& t, const transport::RxInfo&) {
-                                      current = t.mission_state * 16 + (t.position_source & 15);
+                                      std::lock_guard<std::mutex> lock(mutex);
+                                      latest = {t.mission_state, t.position_source, t.images_sent};
                                     });
     const int64_t deadline = MonotonicUs() + SecondsToUs(timeout_s);
-    int last = -2;
+    Seen last;
+    bool images_reported = false;
     while (!stop.StopRequested() && MonotonicUs() < deadline) {
       bus.HandleFor(100);
-      const int both = current.load();
-      if (both < 0) continue;
-      const int now = both / 16, src = both % 16;
-      if (both != last && now < 9 && src < 3) {
-        std::cout << "mission state: " << kNames[now] << ", position source: " << kSources[src]
-                  << "\n" << std::flush;
-        last = both;
+      Seen now;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        now = latest;
       }
-      if (now == wanted && (wanted_source < 0 || src == wanted_source)) return 0;
+      if (now.state < 0 || now.state >= 9 || now.source < 0 || now.source >= 3) continue;
+      if (now.state != last.state || now.source != last.source) {
+        std::cout << "mission state: " << kNames[now.state]
+                  << ", position source: " << kSources[now.source] << "\n" << std::flush;
+      }
+      const bool images_ok = now.images >= min_images;
+      if (min_images > 0 && images_ok && !images_reported) {
+        std::cout << "images seen by the drone: " << now.images << "\n" << std::flush;
+        images_reported = true;
+      }
+      last = now;
+      if (now.state == wanted && (wanted_source < 0 || now.source == wanted_source) && images_ok) {
+        return 0;
+      }
     }
     std::cout << "wait " << state << (source.empty() ? "" : " on " + source)
-              << ": not reached within " << timeout_s << " s\n";
+              << (min_images > 0 ? " with " + std::to_string(min_images) + " images" : "")
+              << ": not reached within " << timeout_s << " s (images seen: " << last.images
+              << ")\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "evp-mission: " << e.what() << "\n";
@@ -95,6 +117,7 @@ int main(int argc, char** argv) {
   using namespace evp;
   transport::TransportOptions transport;
   std::string command, mission_file, from, source;
+  int64_t min_images = 0;
   double timeout_s = 5.0, retry_s = 0.5;
   std::optional<flight::LinkSpec> link;
   flight::MissionSpec mission;
@@ -130,6 +153,9 @@ int main(int argc, char** argv) {
         from = value();
       } else if (a == "--source") {
         source = value();
+      } else if (a == "--images") {
+        min_images = static_cast<int64_t>(number());
+        EVP_CONFIG_CHECK(min_images >= 0, "--images must be >= 0");
       } else if (a == "--timeout") {
         timeout_s = number();
       } else if (a == "--retry") {
@@ -149,8 +175,10 @@ int main(int argc, char** argv) {
       }
     }
     if (command.empty()) throw ConfigError("no command (see --help)");
-    if (command == "wait") return WaitForState(mission_file, source, transport, timeout_s);
-    if (!source.empty()) throw ConfigError("--source only with wait");
+    if (command == "wait") {
+      return WaitForState(mission_file, source, min_images, transport, timeout_s);
+    }
+    if (!source.empty() || min_images > 0) throw ConfigError("--source and --images only with wait");
     const std::optional<int> t = flight::CommandTypeFromName(command);
     if (!t) throw ConfigError("unknown command '" + command + "' (see --help)");
     type = *t;
