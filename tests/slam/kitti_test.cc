@@ -83,7 +83,7 @@ KittiRun RunKitti(const std::string& dir, const std::string& threading) {
   if (const char* extra = std::getenv("EVP_KITTI_SETTINGS")) LoadEvpSettings(extra, &o);
   Slam slam(o);
   int tracked_after = 0, after = 0;
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   for (std::size_t i = 0; i < times.size(); ++i) {
     char name[64];
     std::snprintf(name, sizeof(name), "/image_0/%06zu.png", i);
@@ -97,6 +97,7 @@ KittiRun RunKitti(const std::string& dir, const std::string& threading) {
       ++after;
       tracked_after += r.pose_valid;
       ms.push_back(r.timings.extract_ms + r.timings.track_ms);
+      cpu_ms.push_back(r.timings.track_cpu_ms);
     }
   }
   slam.WaitForMapping();
@@ -132,6 +133,11 @@ KittiRun RunKitti(const std::string& dir, const std::string& threading) {
               ate.rmse_m, 100 * ate.rmse_m / run.length_m, run.length_m, ate.scale, Median(ms),
               P95(ms), static_cast<int>(slam.Snapshot()->keyframes.size()),
               static_cast<int>(slam.Snapshot()->points.size()), slam.reset_counter());
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) < 0) load[0] = -1;
+  std::printf("KITTI07 %s tracking (extraction + tracking) per frame: wall median %.1f ms p95 "
+              "%.1f ms, thread CPU median %.1f ms p95 %.1f ms, load average %.2f\n",
+              threading.c_str(), Median(ms), P95(ms), Median(cpu_ms), P95(cpu_ms), load[0]);
   const auto& c = slam.counters();
   const double kfs = std::max<int64_t>(1, c.Get("mapping.keyframes"));
   std::printf("KITTI07 %s mapping: %lld keyframes, ms per keyframe: total %.1f, triangulation "

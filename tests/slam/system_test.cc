@@ -116,14 +116,21 @@ TEST_F(SystemTest, AsyncMappingTracksToo) {
   EXPECT_LT(ate.rmse_m, 0.03 * test::PathLength(r.truth));
   // Goal: 640x380, 1000 features, local mapping running: median tracking <= 12 ms. Printed, not
   // asserted: timing is measured by the benchmarks (bench/), a loaded CI machine must not fail.
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   for (const auto& t : r.results) {
-    if (t.state == TrackingState::kOk) ms.push_back(t.timings.extract_ms + t.timings.track_ms);
+    if (t.state != TrackingState::kOk) continue;
+    ms.push_back(t.timings.extract_ms + t.timings.track_ms);
+    cpu_ms.push_back(t.timings.track_cpu_ms);
   }
   ASSERT_FALSE(ms.empty());
   std::sort(ms.begin(), ms.end());
-  std::printf("async 640x380 1000 features: median tracking %.1f ms, p95 %.1f ms over %zu frames\n",
-              ms[ms.size() / 2], ms[ms.size() * 95 / 100], ms.size());
+  std::sort(cpu_ms.begin(), cpu_ms.end());
+  double load[3] = {0, 0, 0};
+  if (getloadavg(load, 3) < 0) load[0] = -1;
+  std::printf("async 640x380 1000 features: tracking wall median %.1f ms p95 %.1f ms, thread CPU "
+              "median %.1f ms p95 %.1f ms, over %zu frames, load average %.2f\n",
+              ms[ms.size() / 2], ms[ms.size() * 95 / 100], cpu_ms[cpu_ms.size() / 2],
+              cpu_ms[cpu_ms.size() * 95 / 100], ms.size(), load[0]);
 }
 
 TEST_F(SystemTest, SyncModeIsDeterministic) {

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 
 #include "evp/common/log.h"
 
@@ -12,6 +13,13 @@ namespace {
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// CPU time consumed by the calling thread, ms.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 }  // namespace
@@ -188,6 +196,7 @@ FeaturesPtr Slam::Extract(const cv::Mat& image, bool initializing) {
 
 TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ThreadCpuMs();
   std::lock_guard<std::mutex> api(track_mutex_);
   TrackResult r;
   r.utime_us = utime_us;
@@ -277,6 +286,7 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
     }
   }
   r.timings.track_ms = MsSince(t1);
+  r.timings.track_cpu_ms = ThreadCpuMs() - cpu0;
   if (new_kf.valid()) {
     r.new_keyframe = true;
     if (queue_) {

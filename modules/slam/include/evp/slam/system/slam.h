@@ -52,6 +52,9 @@ struct TrackTimings {
   double track_ms = 0;     ///< initialisation or tracking (pose), without extraction
   double mapping_ms = 0;   ///< local mapping run inline (sync mode), 0 otherwise
   double total_ms = 0;     ///< the whole call
+  /// CPU time of the calling thread for extraction + tracking (extract_ms + track_ms measure
+  /// wall time, which a loaded machine inflates), ms.
+  double track_cpu_ms = 0;
 };
 
 /// The outcome of one image.
