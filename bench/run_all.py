@@ -251,6 +251,14 @@ class Suite:
                 "wall_s": statistics.median(r["stats"]["wall_s"] for r in runs),
                 "cpu_s": statistics.median(r["stats"]["cpu_s"] for r in runs),
                 "peak_rss_mb": max(r["stats"]["peak_rss_mb"] for r in runs),
+                # Mean local mapping per keyframe in the async runs, from the library's counters
+                # (absent when the library does not count mapping.us.*).
+                "async_mapping_ms_mean": statistics.median(
+                    [r["stats"]["mapping_counter_ms_mean"]["total"] for r in runs
+                     if "total" in r["stats"].get("mapping_counter_ms_mean", {})] or [float("nan")]),
+                "async_mapping_steps_ms": {k: statistics.median(
+                    r["stats"]["mapping_counter_ms_mean"].get(k, 0.0) for r in runs)
+                    for k in runs[0]["stats"].get("mapping_counter_ms_mean", {})},
                 "sync": None if not sync else {
                     "rmse_m": sync_ate["rmse_m"] if sync_ate else None,
                     "frames_tracked": sync["frames_tracked"], "frames": sync["frames"],
@@ -429,10 +437,10 @@ class Suite:
               "figures.\n")
         for n in self.notes:
             w(f"> Note: {n}\n")
-        kept = {k: v for k, v in r.get("measured", {}).items() if k not in (a.only or SECTIONS)}
-        if kept:
-            w("> Sections kept from an earlier run of the suite (`--only` ran the others): " +
-              "; ".join(f"{k}: {v}" for k, v in kept.items()) + ".\n")
+        measured = r.get("measured", {})
+        if len(set(measured.values())) > 1:
+            w("> The sections were measured at different times (`--only` reruns some and keeps "
+              "the others): " + "; ".join(f"{k}: {v}" for k, v in measured.items()) + ".\n")
         acc = r.get("accuracy", [])
         if acc:
             w("## Accuracy\n")
@@ -456,7 +464,11 @@ class Suite:
                   f"{x['tracked_percent_median']:.1f} % | {x['tracked_after_init_percent_median']:.1f} % | "
                   f"{x['init_frame_median']:.0f} | "
                   f"{x['resets_max']} | {seed} | {'-' if sync is None else f'{sync:.3f}'} |")
-            w("\nThe seed system's figures are its RMS position errors from the real field tests "
+            w("\n\"tracked\" counts every frame of the sequence; the rendered flights start "
+              "with a 2 s hover (no parallax: the map initialises once the drone moves), so "
+              "\"tracked after init\" (frames tracked / frames from the initialisation on) is "
+              "the tracking rate.\n")
+            w("The seed system's figures are its RMS position errors from the real field tests "
               "(indoor circle, low-texture field, textured square); ours are from rendered flights "
               "over real ground imagery of the same layout, so they compare the method, not the "
               "same images.\n")
@@ -483,9 +495,9 @@ class Suite:
               "real-time budget at 30 fps is 33 ms per frame.\n")
             w("| dataset | features | frames | track ms median (async) | track ms p95 (async) | "
               "track CPU ms median / p95 (sync) | local mapping ms / keyframe median (p95, "
-              "keyframes; sync) | keyframe frame CPU ms median (sync) | run wall s | run CPU s | "
-              "frames/s wall | peak RSS MiB |")
-            w("|---|---|---|---|---|---|---|---|---|---|---|---|")
+              "keyframes; sync) | local mapping ms / keyframe mean (async) | keyframe frame CPU ms "
+              "median (sync) | run wall s | run CPU s | frames/s wall | peak RSS MiB |")
+            w("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
             for x in acc:
                 feats = 2000 if x["name"] == "kitti07" else 1000
                 s = x["sync"]
@@ -493,13 +505,23 @@ class Suite:
                     f"{s['mapping_ms_median']:.1f} ({s['mapping_ms_p95']:.1f}, {s['mapping_keyframes_timed']})"
                 cpu = "-" if not s or s.get("track_cpu_ms_median") is None else \
                     f"{s['track_cpu_ms_median']:.1f} / {s['track_cpu_ms_p95']:.1f}"
+                amp = "-" if x.get("async_mapping_ms_mean") is None or \
+                    x["async_mapping_ms_mean"] != x["async_mapping_ms_mean"] else \
+                    f"{x['async_mapping_ms_mean']:.1f}"
                 kcpu = "-" if not s or s.get("keyframe_cpu_ms_median") is None else \
                     f"{s['keyframe_cpu_ms_median']:.1f}"
                 w(f"| {x['name']} | {feats} | {x['frames']} | **{x['track_ms_median']:.1f}** | "
-                  f"{x['track_ms_p95']:.1f} | {cpu} | {mp} | {kcpu} | {x['wall_s']:.1f} | {x['cpu_s']:.1f} | "
+                  f"{x['track_ms_p95']:.1f} | {cpu} | {mp} | {amp} | {kcpu} | {x['wall_s']:.1f} | {x['cpu_s']:.1f} | "
                   f"{x['frames'] / max(1e-9, x['wall_s']):.0f} | {x['peak_rss_mb']:.0f} |")
+            steps = [(x["name"], x["async_mapping_steps_ms"]) for x in acc
+                     if len(x.get("async_mapping_steps_ms") or {}) > 1]
+            if steps:
+                w("\nLocal mapping per keyframe by step (async runs, mean ms, library counters): " +
+                  "; ".join(n + ": " + ", ".join(f"{k} {v:.1f}" for k, v in sorted(st.items()))
+                            for n, st in steps) + ".")
             w("\nGoals (issue 3): median tracking at most 12 ms at 640x380 with 1000 features with "
-              "local mapping running; at most 20 ms on the KITTI frames (ORB-SLAM2: about 21 ms).\n")
+              "local mapping running; at most 20 ms on the KITTI frames (ORB-SLAM2: about 21 ms). "
+              "Loop-closing time: EVP has no loop closing yet, so there is nothing to time.\n")
         lat = r.get("latency")
         if lat and "listener" in lat:
             L = lat["listener"]
@@ -592,6 +614,18 @@ class Suite:
 
     def main(self):
         a = self.a
+        if a.report_only:
+            # Rewrites docs/BENCHMARKS.md from results.json (after editing this script's text).
+            with open(os.path.join(a.figures, "results.json")) as f:
+                self.results = json.load(f)
+            self.loads = [tuple(x) for x in self.results.get("load_samples", [])]
+            self.failures = self.results.get("failures", [])
+            self.notes = self.results.get("notes", [])
+            a.quick = self.results.get("quick", a.quick)
+            a.runs = self.results.get("runs", a.runs)
+            self.write()
+            print(f"run-all: rewrote {a.out} from {a.figures}/results.json")
+            return 1 if self.failures else 0
         for exe in ("evp-render-flight", "evp-slam-run", "evp-eval"):
             if not os.path.exists(self.exe(exe)):
                 sys.exit(f"run-all: {self.exe(exe)} missing (build first, see --help)")
@@ -649,7 +683,10 @@ def main():
     ap.add_argument("--work", default=None, help="work folder (/tmp/evp-bench[-quick])")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "BENCHMARKS.md"))
     ap.add_argument("--figures", default=os.path.join(ROOT, "docs", "images", "bench"))
-    ap.add_argument("--only", nargs="*", choices=["accuracy", "latency", "scaling", "camera"])
+    ap.add_argument("--only", nargs="*", choices=SECTIONS,
+                    help="run only these sections, keep the others from the last results.json")
+    ap.add_argument("--report-only", action="store_true",
+                    help="rewrite the Markdown from results.json without running anything")
     a = ap.parse_args()
     a.build = os.path.abspath(a.build)
     if a.runs is None:

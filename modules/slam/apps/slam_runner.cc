@@ -204,6 +204,14 @@ std::string StatsToJson(const RunStats& s) {
     o << ",\n  \"track_cpu_ms_median\": null,\n  \"track_cpu_ms_p95\": null"
       << ",\n  \"keyframe_cpu_ms_median\": null,\n  \"keyframe_cpu_ms_p95\": null";
   }
+  o << ",\n  \"mapping_counter_keyframes\": " << s.mapping_counter_keyframes
+    << ",\n  \"mapping_counter_ms_mean\": {";
+  bool first = true;
+  for (const auto& [step, ms] : s.mapping_counter_ms_mean) {
+    o << (first ? "" : ", ") << "\"" << step << "\": " << ms;
+    first = false;
+  }
+  o << "}";
   o << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"cpu_s\": " << s.cpu_s
     << ",\n  \"peak_rss_mb\": " << s.peak_rss_mb << ",\n  \"threading\": \"" << s.threading
     << "\",\n  \"format\": \"" << s.format << "\",\n  \"world_frame\": \"" << s.world_frame
@@ -385,6 +393,14 @@ RunStats RunSlam(const RunnerArgs& args) {
   stats.track_cpu_ms_p95 = Percentile(track_cpu_ms, 0.95);
   stats.keyframe_cpu_ms_median = Percentile(keyframe_cpu_ms, 0.5);
   stats.keyframe_cpu_ms_p95 = Percentile(keyframe_cpu_ms, 0.95);
+  stats.mapping_counter_keyframes = slam.counters().Get("mapping.keyframes");
+  if (stats.mapping_counter_keyframes > 0) {
+    for (const auto& [name, us] : slam.counters().Snapshot()) {
+      if (name.rfind("mapping.us.", 0) != 0) continue;
+      stats.mapping_counter_ms_mean[name.substr(11)] =
+          1e-3 * static_cast<double>(us) / static_cast<double>(stats.mapping_counter_keyframes);
+    }
+  }
   stats.rejected = rejected;
   if (log_source) {
     for (const auto& [name, n] : log_source->counters().Snapshot()) {

@@ -5,6 +5,7 @@
 /// can run the whole program.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,11 @@ struct RunStats {
   int64_t frames_cpu_timed = 0;
   double track_cpu_ms_median = 0, track_cpu_ms_p95 = 0;
   double keyframe_cpu_ms_median = 0, keyframe_cpu_ms_p95 = 0;
+  /// Local mapping per keyframe from the system's counters (any threading; present when the
+  /// library counts "mapping.us.*" and "mapping.keyframes"): mean wall ms per keyframe, total
+  /// and by step ("total", "triangulation", "ba", ...).
+  int64_t mapping_counter_keyframes = 0;
+  std::map<std::string, double> mapping_counter_ms_mean;
   int64_t rejected = 0;      ///< images the source skipped or the system rejected
   double wall_s = 0;
   double cpu_s = 0;          ///< user + system CPU time of the process (all threads)
