@@ -140,10 +140,10 @@ KittiRun RunKitti(const std::string& dir, const std::string& threading) {
               threading.c_str(), Median(ms), P95(ms), Median(cpu_ms), P95(cpu_ms), load[0]);
   const auto& c = slam.counters();
   const double kfs = std::max<int64_t>(1, c.Get("mapping.keyframes"));
-  std::printf("KITTI07 %s mapping: %lld keyframes, ms per keyframe: total %.1f, triangulation "
-              "%.1f, fuse %.1f, local BA %.1f (%lld aborted), culling %.1f\n",
+  std::printf("KITTI07 %s mapping: %lld keyframes, ms per keyframe: CPU %.1f, wall %.1f = "
+              "triangulation %.1f + fuse %.1f + local BA %.1f (%lld aborted) + culling %.1f\n",
               threading.c_str(), static_cast<long long>(c.Get("mapping.keyframes")),
-              c.Get("mapping.us.total") / 1e3 / kfs, c.Get("mapping.us.triangulation") / 1e3 / kfs,
+              c.Get("mapping.us.cpu") / 1e3 / kfs, c.Get("mapping.us.total") / 1e3 / kfs, c.Get("mapping.us.triangulation") / 1e3 / kfs,
               c.Get("mapping.us.fuse") / 1e3 / kfs, c.Get("mapping.us.ba") / 1e3 / kfs,
               static_cast<long long>(c.Get("mapping.ba_aborted")),
               (c.Get("mapping.us.cull_points") + c.Get("mapping.us.cull_keyframes")) / 1e3 / kfs);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <mutex>
 #include <unordered_map>
 #include <unordered_set>
@@ -12,6 +13,13 @@
 
 namespace evp::slam {
 namespace {
+
+// CPU time consumed by the calling thread, ms.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 double MedianDepth(const Map& map, const KeyFrame& kf) {
   std::vector<double> z;
@@ -69,6 +77,7 @@ MappingStats LocalMapper::Process(KeyFrameId kf, const std::atomic<bool>* abort_
                                   const std::atomic<int64_t>* map_epoch) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  const double cpu0 = ThreadCpuMs();
   auto lap = [t = t0]() mutable {
     const auto now = Clock::now();
     const double ms = std::chrono::duration<double, std::milli>(now - t).count();
@@ -103,6 +112,7 @@ MappingStats LocalMapper::Process(KeyFrameId kf, const std::atomic<bool>* abort_
   }
   stats.cull_keyframes_ms = lap();
   stats.duration_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  stats.cpu_ms = ThreadCpuMs() - cpu0;
   return stats;
 }
 

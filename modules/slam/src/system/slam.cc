@@ -111,6 +111,7 @@ void Slam::CountMapping(const MappingStats& stats) {
   const auto us = [](double ms) { return static_cast<int64_t>(ms * 1000.0 + 0.5); };
   counters_.Add("mapping.keyframes");
   counters_.Add("mapping.us.total", us(stats.duration_ms));
+  counters_.Add("mapping.us.cpu", us(stats.cpu_ms));
   counters_.Add("mapping.us.cull_points", us(stats.cull_points_ms));
   counters_.Add("mapping.us.triangulation", us(stats.triangulation_ms));
   counters_.Add("mapping.us.fuse", us(stats.fuse_ms));

@@ -71,6 +71,7 @@ struct MappingStats {
   bool ba_run = false;
   bool ba_aborted = false;  ///< the bundle adjustment was cut short (new keyframe waiting)
   double duration_ms = 0;       ///< the whole step, wall time
+  double cpu_ms = 0;            ///< the whole step, CPU time of the calling thread
   double cull_points_ms = 0;    ///< recent-point culling
   double triangulation_ms = 0;  ///< new points with the covisible keyframes
   double fuse_ms = 0;           ///< duplicate fusion

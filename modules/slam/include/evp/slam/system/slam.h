@@ -142,7 +142,8 @@ class Slam {
 
   /// Rejections by reason ("rejected.image.empty", ...), resets, relocalisations, mapping
   /// steps ("mapping.keyframes") and their summed wall time per step in microseconds
-  /// ("mapping.us.total", "mapping.us.triangulation", "mapping.us.fuse", "mapping.us.ba", ...).
+  /// ("mapping.us.total", "mapping.us.triangulation", "mapping.us.fuse", "mapping.us.ba", ...;
+  /// wall time) and their summed thread CPU time ("mapping.us.cpu").
   const Counters& counters() const { return counters_; }
   SlamOptions options() const;
   int reset_counter() const { return reset_counter_; }
