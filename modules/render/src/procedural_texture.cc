@@ -1,6 +1,7 @@
 #include "evp/render/procedural_texture.h"
 
 #include <cmath>
+#include <vector>
 #include <opencv2/imgproc.hpp>
 
 #include "evp/common/options.h"
@@ -29,26 +30,29 @@ void ProceduralTextureOptions::Check() const {
 
 namespace {
 
-// Value noise: a random grid of `cells` x `cells` values, smoothly upsampled to `size`.
-cv::Mat NoiseOctave(cv::RNG& rng, int size, int cells) {
+// Value noise: a random grid of `cells` x `cells` values, smoothly upsampled into `out`
+// (size x size; reused across octaves: fresh 36 MB buffers per octave cost more in page faults
+// than the interpolation itself).
+void NoiseOctave(cv::RNG& rng, int size, int cells, cv::Mat* out) {
   cv::Mat grid(cells + 1, cells + 1, CV_32F);
   rng.fill(grid, cv::RNG::UNIFORM, -1.0, 1.0);
-  cv::Mat out;
   if (cells >= size) {
-    out = grid(cv::Rect(0, 0, size, size)).clone();
+    grid(cv::Rect(0, 0, size, size)).copyTo(*out);
   } else {
-    cv::resize(grid, out, cv::Size(size, size), 0, 0, cv::INTER_CUBIC);
+    cv::resize(grid, *out, cv::Size(size, size), 0, 0, cv::INTER_CUBIC);
   }
-  return out;
 }
 
 cv::Mat Field(cv::RNG& rng, const ProceduralTextureOptions& o) {
   const int n = o.size_px;
   cv::Mat sum = cv::Mat::zeros(n, n, CV_32F);
+  cv::Mat octave(n, n, CV_32F);
   double amplitude = 1.0, total = 0.0;
   int cells = 2;
   for (int k = 0; k < o.octaves && cells <= n; ++k, cells *= 2) {
-    sum += NoiseOctave(rng, n, cells) * amplitude;
+    NoiseOctave(rng, n, cells, &octave);
+    octave *= amplitude;  // in place, then added: the same roundings as sum += octave * amplitude
+    sum += octave;
     total += amplitude;
     amplitude *= o.persistence;
   }
@@ -71,13 +75,24 @@ cv::Mat MakeProceduralTexture(const ProceduralTextureOptions& o, bool color) {
   if (o.row_spacing_px > 0.0) {
     const double a = o.row_angle_deg * M_PI / 180.0;
     const double nx = -std::sin(a), ny = std::cos(a);  // normal to the rows
+    auto stripe = [&](double along_normal_px) {
+      const double x = 0.5 + 0.5 * std::cos(2.0 * M_PI * along_normal_px / o.row_spacing_px);
+      return x * x * x;  // narrow bright rows
+    };
+    // Rows along an image axis: the stripe depends on one coordinate only, so it is computed
+    // once per row (or column) instead of per pixel (the same values: u * nx is zero then).
+    std::vector<double> per_column;
+    if (ny == 0.0) {
+      per_column.resize(n);
+      for (int u = 0; u < n; ++u) per_column[u] = stripe(u * nx);
+    }
     for (int v = 0; v < n; ++v) {
       float* r = rows.ptr<float>(v);
       const float* g = vegetation.ptr<float>(v);
+      const double row_stripe = nx == 0.0 ? stripe(v * ny) : 0.0;
       for (int u = 0; u < n; ++u) {
-        const double phase = 2.0 * M_PI * (u * nx + v * ny) / o.row_spacing_px;
-        const double stripe = std::pow(0.5 + 0.5 * std::cos(phase), 3.0);  // narrow bright rows
-        r[u] = static_cast<float>(stripe * (0.6 + 0.4 * g[u]));
+        const double st = nx == 0.0 ? row_stripe : ny == 0.0 ? per_column[u] : stripe(u * nx + v * ny);
+        r[u] = static_cast<float>(st * (0.6 + 0.4 * g[u]));
       }
     }
   }
