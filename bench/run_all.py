@@ -248,6 +248,10 @@ class Suite:
                 "track_ms_median": statistics.median(r["stats"]["track_ms_median"] for r in runs),
                 "track_ms_p95": statistics.median(r["stats"]["track_ms_p95"] for r in runs),
                 "track_ms_mean": statistics.median(r["stats"]["track_ms_mean"] for r in runs),
+                "track_thread_cpu_ms_median": statistics.median(
+                    r["stats"].get("track_thread_cpu_ms_median", float("nan")) for r in runs),
+                "track_thread_cpu_ms_p95": statistics.median(
+                    r["stats"].get("track_thread_cpu_ms_p95", float("nan")) for r in runs),
                 "wall_s": statistics.median(r["stats"]["wall_s"] for r in runs),
                 "cpu_s": statistics.median(r["stats"]["cpu_s"] for r in runs),
                 "peak_rss_mb": max(r["stats"]["peak_rss_mb"] for r in runs),
@@ -491,13 +495,14 @@ class Suite:
               "they grow when other work shares the cores); the CPU columns are the process CPU "
               "time (all threads) of each TrackImage call in the sync run: frames that made no "
               "keyframe (tracking alone) and keyframe frames (tracking + inline local mapping), "
-              "which depend much less on the load. Wall and CPU seconds are per run (median); the "
+              "which depend much less on the load; the tracking-thread CPU column is the CPU time of the thread calling TrackImage (extraction + tracking, TrackTimings::track_cpu_ms) in the async runs. Wall and CPU seconds are per run (median); the "
               "real-time budget at 30 fps is 33 ms per frame.\n")
             w("| dataset | features | frames | track ms median (async) | track ms p95 (async) | "
+              "tracking-thread CPU ms median / p95 (async) | "
               "track CPU ms median / p95 (sync) | local mapping ms / keyframe median (p95, "
               "keyframes; sync) | local mapping ms / keyframe mean (async) | keyframe frame CPU ms "
               "median (sync) | run wall s | run CPU s | frames/s wall | peak RSS MiB |")
-            w("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+            w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
             for x in acc:
                 feats = 2000 if x["name"] == "kitti07" else 1000
                 s = x["sync"]
@@ -511,7 +516,8 @@ class Suite:
                 kcpu = "-" if not s or s.get("keyframe_cpu_ms_median") is None else \
                     f"{s['keyframe_cpu_ms_median']:.1f}"
                 w(f"| {x['name']} | {feats} | {x['frames']} | **{x['track_ms_median']:.1f}** | "
-                  f"{x['track_ms_p95']:.1f} | {cpu} | {mp} | {amp} | {kcpu} | {x['wall_s']:.1f} | {x['cpu_s']:.1f} | "
+                  f"{x['track_ms_p95']:.1f} | {x['track_thread_cpu_ms_median']:.1f} / "
+                  f"{x['track_thread_cpu_ms_p95']:.1f} | {cpu} | {mp} | {amp} | {kcpu} | {x['wall_s']:.1f} | {x['cpu_s']:.1f} | "
                   f"{x['frames'] / max(1e-9, x['wall_s']):.0f} | {x['peak_rss_mb']:.0f} |")
             steps = [(x["name"], x["async_mapping_steps_ms"]) for x in acc
                      if len(x.get("async_mapping_steps_ms") or {}) > 1]
@@ -577,13 +583,14 @@ class Suite:
         if sc and sc.get("features"):
             w(f"### Number of features\n\nThe first {sc['features_frames']} frames of the long "
               "flight, async, `orb.num_features` set by a config file:\n")
-            w("| features | track ms median | track ms p95 | tracked | keyframes | map points | "
-              "ATE SE(3) m | wall s | CPU s | peak RSS MiB |")
-            w("|---|---|---|---|---|---|---|---|---|---|")
+            w("| features | track ms median | track ms p95 | tracking-thread CPU ms median | tracked | "
+              "keyframes | map points | ATE SE(3) m | wall s | CPU s | peak RSS MiB |")
+            w("|---|---|---|---|---|---|---|---|---|---|---|")
             for x in sc["features"]:
                 s = x["stats"]
                 ate = "-" if x["ate_m"] is None else f"{x['ate_m']:.3f}"
                 w(f"| {x['features']} | {s['track_ms_median']:.1f} | {s['track_ms_p95']:.1f} | "
+                  f"{s.get('track_thread_cpu_ms_median', float('nan')):.1f} | "
                   f"{s['frames_tracked']}/{s['frames']} | {s['keyframes']} | {s['map_points']} | "
                   f"{ate} | {s['wall_s']:.1f} | {s['cpu_s']:.1f} | {s['peak_rss_mb']:.0f} |")
             w("")

@@ -184,6 +184,8 @@ std::string StatsToJson(const RunStats& s) {
     << ",\n  \"track_ms_median\": " << s.track_ms_median
     << ",\n  \"track_ms_mean\": " << s.track_ms_mean << ",\n  \"track_ms_p95\": " << s.track_ms_p95
     << ",\n  \"track_ms_max\": " << s.track_ms_max
+    << ",\n  \"track_thread_cpu_ms_median\": " << s.track_thread_cpu_ms_median
+    << ",\n  \"track_thread_cpu_ms_p95\": " << s.track_thread_cpu_ms_p95
     << ",\n  \"mapping_keyframes_timed\": " << s.mapping_keyframes_timed;
   if (s.mapping_keyframes_timed > 0) {
     o << ",\n  \"mapping_ms_median\": " << s.mapping_ms_median
@@ -304,7 +306,7 @@ RunStats RunSlam(const RunnerArgs& args) {
   const bool tty = args.progress && ::isatty(2);
   int64_t total = source->Size();
   if (args.max_frames >= 0 && (total < 0 || total > args.max_frames)) total = args.max_frames;
-  std::vector<double> track_ms, mapping_ms, track_cpu_ms, keyframe_cpu_ms;
+  std::vector<double> track_ms, track_thread_cpu_ms, mapping_ms, track_cpu_ms, keyframe_cpu_ms;
   std::size_t next_tm = 0;
   std::ofstream timeline;
   if (!args.timeline.empty()) {
@@ -332,6 +334,7 @@ RunStats RunSlam(const RunnerArgs& args) {
     if (r.state == TrackingState::kOk || r.state == TrackingState::kRelocalized ||
         r.state == TrackingState::kLost) {
       track_ms.push_back(r.timings.extract_ms + r.timings.track_ms);
+      track_thread_cpu_ms.push_back(r.timings.track_cpu_ms);
     }
     if (options.threading == "sync") {
       if (r.new_keyframe) {
@@ -388,6 +391,8 @@ RunStats RunSlam(const RunnerArgs& args) {
     for (double v : mapping_ms) msum += v;
     stats.mapping_ms_mean = msum / mapping_ms.size();
   }
+  stats.track_thread_cpu_ms_median = Percentile(track_thread_cpu_ms, 0.5);
+  stats.track_thread_cpu_ms_p95 = Percentile(track_thread_cpu_ms, 0.95);
   stats.frames_cpu_timed = static_cast<int64_t>(track_cpu_ms.size() + keyframe_cpu_ms.size());
   stats.track_cpu_ms_median = Percentile(track_cpu_ms, 0.5);
   stats.track_cpu_ms_p95 = Percentile(track_cpu_ms, 0.95);

@@ -48,6 +48,9 @@ struct RunStats {
   int resets = 0;
   double track_ms_median = 0, track_ms_mean = 0, track_ms_p95 = 0;
   double track_ms_max = 0;
+  /// CPU time of the tracking thread for extraction + tracking (TrackTimings::track_cpu_ms),
+  /// same frames as track_ms_*: little affected by other load, any threading.
+  double track_thread_cpu_ms_median = 0, track_thread_cpu_ms_p95 = 0;
   /// Local mapping per keyframe (sync threading only: measured inline; async: not measured,
   /// mapping_keyframes_timed = 0).
   int mapping_keyframes_timed = 0;

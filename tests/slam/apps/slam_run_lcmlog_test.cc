@@ -172,6 +172,7 @@ TEST_F(SlamRunLcmLogTest, TracksAMetricFlightFromALog) {
   EXPECT_GT(s.mapping_ms_median, 0.0);
   EXPECT_GT(s.track_ms_median, 0.0);
   EXPECT_GE(s.track_ms_p95, s.track_ms_median);
+  EXPECT_GT(s.track_thread_cpu_ms_median, 0.0);
   EXPECT_GT(s.frames_cpu_timed, 0);
   EXPECT_GT(s.track_cpu_ms_median, 0.0);
   EXPECT_GT(s.keyframe_cpu_ms_median, 0.0);
