@@ -52,7 +52,7 @@ SCENARIOS = [
     ("crop_rows_lawnmower", "config/scenarios/crop_rows_lawnmower.yaml", None, "crop rows 4 x 36 m"),
 ]
 LONG_FLIGHT = "bench/scenarios/long_flight.yaml"
-KITTI_CONFIG = "bench/config/kitti07.yaml"
+KITTI_CONFIG = "config/sim/slam_kitti.yaml"  # the maintained KITTI settings (2000 features, forward camera)
 # Datasets with one extra sync run (local mapping inline: mapping time per keyframe, CPU per frame).
 SYNC_SETS = ("paved_square", "kitti07")
 SECTIONS = ["accuracy", "latency", "scaling", "camera"]
@@ -500,7 +500,7 @@ class Suite:
             w("| dataset | features | frames | track ms median (async) | track ms p95 (async) | "
               "tracking-thread CPU ms median / p95 (async) | "
               "track CPU ms median / p95 (sync) | local mapping ms / keyframe median (p95, "
-              "keyframes; sync) | local mapping ms / keyframe mean (async) | keyframe frame CPU ms "
+              "keyframes; sync) | local mapping ms / keyframe mean, wall / CPU (async) | keyframe frame CPU ms "
               "median (sync) | run wall s | run CPU s | frames/s wall | peak RSS MiB |")
             w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
             for x in acc:
@@ -512,7 +512,9 @@ class Suite:
                     f"{s['track_cpu_ms_median']:.1f} / {s['track_cpu_ms_p95']:.1f}"
                 amp = "-" if x.get("async_mapping_ms_mean") is None or \
                     x["async_mapping_ms_mean"] != x["async_mapping_ms_mean"] else \
-                    f"{x['async_mapping_ms_mean']:.1f}"
+                    f"{x['async_mapping_ms_mean']:.1f}" + (
+                        f" / {x['async_mapping_steps_ms']['cpu']:.1f}"
+                        if "cpu" in (x.get("async_mapping_steps_ms") or {}) else "")
                 kcpu = "-" if not s or s.get("keyframe_cpu_ms_median") is None else \
                     f"{s['keyframe_cpu_ms_median']:.1f}"
                 w(f"| {x['name']} | {feats} | {x['frames']} | **{x['track_ms_median']:.1f}** | "
