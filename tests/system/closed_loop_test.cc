@@ -19,10 +19,9 @@ namespace {
 
 using T = evp::telemetry_t;
 
-// Bounds of the pose error (evp-eval ate, SE(3) alignment, over the whole recording), from
-// measured runs of this test on a loaded 2-core machine (tests/system/README.md: ATE RMSE
-// 0.09-0.20 m, max 0.29-0.54 m over ~59 m of path), with a margin of 2.5x (RMSE) and 3.7x
-// (max) for CI, where SLAM drops more images.
+// Bounds of the pose error (evp-eval ate, SE(3) alignment, the map the drone flew home on),
+// from measured runs on a loaded 2-core machine (tests/system/README.md: ATE RMSE 0.09-0.22 m,
+// max 0.29-0.88 m over ~59 m of path), with a margin of 2.3x (RMSE) and 2.3x (max) for CI.
 constexpr double kMaxAteRmse_m = 0.5;
 constexpr double kMaxPoseError_m = 2.0;
 // The drone flies home on the estimate and lands there: the true touchdown point must be close

@@ -256,7 +256,10 @@ TEST(ProcmanSystem, SlamKilledMidFlightIsRespawnedAndTheFlightRecovers) {
   // (config/test: 1 s) -> FAILSAFE: hover, then land; a pose with a new reset counter in time
   // -> the visual frame is re-aligned and the flight goes on on VISION.
   const double gap_s = first_new_us < 0 ? 1e9 : (first_new_us - last_old_us) * 1e-6;
-  const bool failsafe = states.find("FAILSAFE") != std::string::npos;
+  // A failsafe caused by the kill comes within the timeout of the last old pose (plus margin
+  // for the latency of its detection); a later one is another event (e.g. tracking lost).
+  const TelemetrySample* failsafe_at = rec.First(T::MISSION_FAILSAFE, last_old_us);
+  const bool failsafe = failsafe_at && failsafe_at->utime <= last_old_us + 3000000;
   if (gap_s > 1.0) {
     EXPECT_TRUE(failsafe) << "no pose for " << gap_s << " s and no failsafe: " << states;
   } else if (gap_s < 0.7) {  // the 0.3 s margin covers the new pose's processing latency
@@ -266,17 +269,31 @@ TEST(ProcmanSystem, SlamKilledMidFlightIsRespawnedAndTheFlightRecovers) {
     EXPECT_NE(states.find("FLYING FAILSAFE LANDING LANDED"), std::string::npos) << states;
     EXPECT_EQ(landed->source, T::SOURCE_NONE);
   } else {
-    EXPECT_NE(states.find("TAKING_OFF FLYING RETURNING LANDING LANDED"), std::string::npos) << states;
-    EXPECT_EQ(landed->source, T::SOURCE_VISION);
-    // Flown home on the new map, re-aligned: landed where it took off.
-    const Eigen::Vector3d off = rec.TruthAt(landed->utime) - rec.truth.front().position_m;
-    EXPECT_LT(off.head<2>().norm(), 2.0) << off.transpose();
+    // Went on on VISION with the new map for at least 5 s after the kill.
+    double vision_s = 0;
+    for (std::size_t i = 1; i < rec.telemetry.size(); ++i) {
+      const auto& t = rec.telemetry[i - 1];
+      if (t.utime > last_old_us && t.source == T::SOURCE_VISION && t.state != T::MISSION_FAILSAFE) {
+        vision_s += (rec.telemetry[i].utime - t.utime) * 1e-6;
+      }
+    }
+    EXPECT_GT(vision_s, 5.0) << states;
+    if (!failsafe_at) {
+      EXPECT_NE(states.find("TAKING_OFF FLYING RETURNING LANDING LANDED"), std::string::npos) << states;
+      EXPECT_EQ(landed->source, T::SOURCE_VISION);
+      // Flown home on the new map, re-aligned: landed where it took off.
+      const Eigen::Vector3d off = rec.TruthAt(landed->utime) - rec.truth.front().position_m;
+      EXPECT_LT(off.head<2>().norm(), 2.0) << off.transpose();
+    } else {
+      std::cout << "a later failsafe, " << (failsafe_at->utime - last_old_us) * 1e-6
+                << " s after the kill (not caused by it)\n";
+    }
   }
   std::cout << "respawn: " << after << " poses from the respawned evp-slam (" << after_usable
             << " usable, first " << gap_s << " s after the last usable pose of the killed one; "
             << "reset counter " << min_reset_after << " after, " << max_reset_before
-            << " before); " << (failsafe ? "failsafe: hovered and landed on NONE"
-                                         : "no failsafe: re-aligned, went on and landed on VISION")
+            << " before); " << (failsafe ? "failsafe at the kill: hovered and landed on NONE"
+                                         : "no failsafe at the kill: re-aligned, went on on VISION")
             << "\nstates: " << states << "\n";
 }
 

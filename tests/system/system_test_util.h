@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -134,6 +135,8 @@ struct PoseSample {
   int tracking_state = -1;
   int reset_counter = -1;
   bool metric = false;
+  double position_m[3] = {0, 0, 0};          ///< world_from_camera translation
+  double orientation_wxyz[4] = {1, 0, 0, 0};  ///< world_from_camera rotation
 };
 
 /// One GROUND_TRUTH message: the simulator's true body position.
@@ -202,8 +205,11 @@ inline FlightRecord ReadFlightLog(const std::string& path) {
     } else if (e.channel == channels::kPose) {
       evp::pose_t m;
       if (m.decode(e.data.data(), 0, n) != n) { ++r.undecodable; continue; }
-      r.poses.push_back({m.header.utime, e.utime, m.tracking_state, m.reset_counter,
-                         m.frame_convention == evp::pose_t::FRAME_WORLD_METRIC});
+      PoseSample p{m.header.utime, e.utime, m.tracking_state, m.reset_counter,
+                   m.frame_convention == evp::pose_t::FRAME_WORLD_METRIC};
+      for (int i = 0; i < 3; ++i) p.position_m[i] = m.position_m[i];
+      for (int i = 0; i < 4; ++i) p.orientation_wxyz[i] = m.orientation_wxyz[i];
+      r.poses.push_back(p);
     } else if (e.channel == channels::kGroundTruth) {
       evp::body_state_t m;
       if (m.decode(e.data.data(), 0, n) != n) { ++r.undecodable; continue; }
@@ -226,12 +232,56 @@ struct AteFigures {
   std::string output;  ///< evp-eval's whole output
 };
 
-/// Scores POSE against GROUND_TRUTH of one recording with evp-eval (rigid SE(3) alignment,
-/// as scripts/sim-mission does); false if evp-eval failed.
+/// The reset counter of the map the drone landed with: that of the newest tracking metric pose
+/// before the LANDED telemetry (-1 if none). evp-fly-mission resets the map once in cruise, so
+/// a recording holds an earlier map the drone never flew on.
+inline int FlownMap(const FlightRecord& r) {
+  int64_t landed = INT64_MAX;
+  for (const auto& t : r.telemetry) {
+    if (t.state == evp::telemetry_t::MISSION_LANDED) { landed = t.utime; break; }
+  }
+  int map = -1;
+  for (const auto& p : r.poses) {
+    if (p.utime <= landed && p.metric && p.tracking_state == evp::pose_t::STATE_OK) map = p.reset_counter;
+  }
+  return map;
+}
+
+/// Writes the tracking poses of map `reset_counter` as a TUM file (timestamp_s tx ty tz qx qy
+/// qz qw); returns how many.
+inline int WriteMapTum(const FlightRecord& r, int reset_counter, const std::string& path) {
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return 0;
+  int n = 0;
+  for (const auto& p : r.poses) {
+    if (p.reset_counter != reset_counter || !p.metric ||
+        (p.tracking_state != evp::pose_t::STATE_OK &&
+         p.tracking_state != evp::pose_t::STATE_RELOCALIZED)) {
+      continue;
+    }
+    std::fprintf(f, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.utime * 1e-6, p.position_m[0],
+                 p.position_m[1], p.position_m[2], p.orientation_wxyz[1], p.orientation_wxyz[2],
+                 p.orientation_wxyz[3], p.orientation_wxyz[0]);
+    ++n;
+  }
+  std::fclose(f);
+  return n;
+}
+
+/// Scores the map the drone flew home on (FlownMap) against GROUND_TRUTH of one recording with
+/// evp-eval (rigid SE(3) alignment, as scripts/sim-mission does for the whole log); false if
+/// there is no such map or evp-eval failed.
 inline bool EvalAte(const std::string& log, AteFigures* f) {
+  const FlightRecord r = ReadFlightLog(log);
+  const int map = FlownMap(r);
+  const std::string tum = log + ".flown-map.tum";
+  if (map < 0 || WriteMapTum(r, map, tum) == 0) {
+    f->output = "no tracking metric map before the landing in " + log;
+    return false;
+  }
   const int rc = RunCommand(procman::test::BinDir() + "/evp-eval ate --gt " + log +
-                         " --gt-format lcmlog --gt-channel GROUND_TRUTH --est " + log +
-                         " --est-format lcmlog --est-channel POSE --align se3 --max-dt 0.005",
+                         " --gt-format lcmlog --gt-channel GROUND_TRUTH --est " + tum +
+                         " --est-format tum --align se3 --max-dt 0.005",
                      &f->output);
   std::smatch m;
   if (std::regex_search(f->output, m, std::regex("ATE RMSE: ([0-9.eE+-]+) m"))) f->rmse_m = std::stod(m[1]);
