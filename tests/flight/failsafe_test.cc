@@ -172,6 +172,63 @@ TEST(Failsafe, RelocalizationRealignsWithoutAJump) {
   EXPECT_LT(worst, 0.3);
 }
 
+// A wrong map (the SLAM initialised rotated and at half scale: what a bad initialisation at a
+// pitch-over looks like): the fixes fail the tilt gate, the drone does not follow them, the
+// failsafe names the reason and lands near where the estimate went wrong.
+TEST(Failsafe, WrongMapIsRejectedAndTheDroneDoesNotFlyAway) {
+  FlightSim sim(GpsDeniedAfter(5.0, 46));
+  TruePoseFeed feed(&sim, 30, 0.08, 0.02, 12);
+  auto tick = [&] { feed.Tick(); };
+  RunFor(&sim, 0.5, tick);
+  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  RunFor(&sim, 12, tick);
+  ASSERT_EQ(sim.source(), PositionSource::kVision);
+  ASSERT_EQ(sim.poses_inconsistent(), 0);
+  const Eigen::Vector3d at_switch = sim.truth().position_m;
+  const Eigen::AngleAxisd wrong(25.0 * M_PI / 180.0, Eigen::Vector3d::UnitX());
+  feed.reset_counter = 7;  // a new map
+  feed.distort = [&](VisionPose* p) {
+    p->camera_position_m = at_switch + 0.5 * (wrong * (p->camera_position_m - at_switch));
+    p->world_from_camera = Eigen::Quaterniond(wrong) * p->world_from_camera;
+  };
+  const double t_fs = RunUntil(&sim, 5, [&] { return sim.state() == MissionState::kFailsafe; }, tick);
+  ASSERT_EQ(sim.state(), MissionState::kFailsafe);
+  std::printf("wrong map: failsafe %.2f s after it, %lld poses inconsistent: %s\n", t_fs,
+              static_cast<long long>(sim.poses_inconsistent()), sim.failsafe_reason().c_str());
+  EXPECT_NE(sim.failsafe_reason().find("inconsistent"), std::string::npos) << sim.failsafe_reason();
+  EXPECT_GT(sim.poses_inconsistent(), 20);
+  EXPECT_EQ(feed.last_verdict, PoseVerdict::kInconsistent);
+  RunUntil(&sim, 60, [&] { return sim.state() == MissionState::kLanded; }, tick);
+  EXPECT_EQ(sim.state(), MissionState::kLanded);
+  const double away = (sim.truth().position_m.head<2>() - at_switch.head<2>()).norm();
+  std::printf("wrong map: landed %.2f m from where the estimate went wrong\n", away);
+  EXPECT_LT(away, 6.0);  // braking from 2 m/s, then the failsafe's drift in calm air
+}
+
+// A jump within the same map (no reset): further than the horizontal gate from the prediction.
+TEST(Failsafe, PositionJumpWithoutAResetIsRejected) {
+  FlightSim sim(GpsDeniedAfter(5.0, 47));
+  TruePoseFeed feed(&sim, 30, 0.08, 0.02, 13);
+  auto tick = [&] { feed.Tick(); };
+  RunFor(&sim, 0.5, tick);
+  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
+  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  RunFor(&sim, 10, tick);
+  feed.distort = [](VisionPose* p) { p->camera_position_m.x() += 5.0; };
+  RunFor(&sim, 0.5, tick);
+  EXPECT_EQ(feed.last_verdict, PoseVerdict::kInconsistent);
+  EXPECT_GT(sim.poses_inconsistent(), 5);
+  // The jump ends (the SLAM corrected itself) before the estimate timeout: flight goes on.
+  feed.distort = nullptr;
+  RunFor(&sim, 2, tick);
+  EXPECT_EQ(feed.last_verdict, PoseVerdict::kUsed);
+  EXPECT_EQ(sim.state(), MissionState::kFlying);
+  EXPECT_EQ(sim.source(), PositionSource::kVision);
+}
+
 TEST(Failsafe, GpsLossWithoutEstimationHoversThenLands) {
   FlightSim sim(GpsDeniedAfter(15.0, 46));
   RunFor(&sim, 0.5);

@@ -74,6 +74,7 @@ class TruePoseFeed {
       p.reset_counter = reset_counter;
       p.camera_position_m = wc.translation() + noise_m_ * Eigen::Vector3d(n_(rng_), n_(rng_), n_(rng_));
       p.world_from_camera = Eigen::Quaterniond(wc.linear());
+      if (distort) distort(&p);
       queue_.emplace_back(sim_->elapsed_s() + latency_s_, p);
     }
     while (!queue_.empty() && queue_.front().first <= sim_->elapsed_s()) {
@@ -82,6 +83,7 @@ class TruePoseFeed {
     }
   }
   bool enabled = true;   ///< false: the SLAM stopped (nothing delivered)
+  std::function<void(VisionPose*)> distort;  ///< if set: a wrong estimate (applied at capture)
   bool metric = true;
   int tracking_state = 1;
   int reset_counter = 0;

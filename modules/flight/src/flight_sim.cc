@@ -45,6 +45,9 @@ void FailsafeOptions::Check() const {
   EVP_CONFIG_CHECK(dead_reckoning_s >= 0, "failsafe.dead_reckoning_s must be >= 0");
   EVP_CONFIG_CHECK(vision_alignment == "offset" || vision_alignment == "none",
                    "failsafe.vision_alignment must be offset or none");
+  EVP_CONFIG_CHECK(vision_gate_horizontal_m >= 0 && vision_gate_vertical_m >= 0 &&
+                       vision_gate_tilt_deg >= 0 && vision_gate_tilt_deg < 90,
+                   "failsafe.vision_gate_* must be >= 0 (tilt < 90 deg)");
 }
 
 void FlightOptions::Check() const {
@@ -86,6 +89,7 @@ const char* ToString(PoseVerdict v) {
     case PoseVerdict::kFuture: return "future";
     case PoseVerdict::kInvalid: return "invalid";
     case PoseVerdict::kNotTracking: return "not_tracking";
+    case PoseVerdict::kInconsistent: return "inconsistent";
   }
   return "?";
 }
@@ -284,6 +288,8 @@ void FlightSim::CheckFailsafe() {
         std::string why;
         if (!newest_pose_metric_) {
           why = "pose not metric (FRAME_FIRST_CAMERA_UP_TO_SCALE) for " + Fmt(age) + " s";
+        } else if (newest_pose_inconsistent_) {
+          why = "visual estimate inconsistent with the IMU, baro and range for " + Fmt(age) + " s";
         } else if (newest_pose_state_ == kPoseStateLost) {
           why = "tracking lost for " + Fmt(age) + " s";
         } else {
@@ -589,10 +595,39 @@ PoseVerdict FlightSim::AddPose(const VisionPose& pose) {
     vision_reset_counter_ = pose.reset_counter;
   }
   const Eigen::Vector3d z = body_position + vision_offset_;
+  if (const std::optional<std::string> why = InconsistentPose(z, world_from_body, pose.utime)) {
+    ++poses_rejected_;
+    ++poses_inconsistent_;
+    if (!newest_pose_inconsistent_) Event("visual pose rejected: " + *why);
+    newest_pose_inconsistent_ = true;
+    return PoseVerdict::kInconsistent;
+  }
+  newest_pose_inconsistent_ = false;
   const double sigma = pose.position_sigma_m > 0 ? pose.position_sigma_m : options_.nav.vision_sigma_m;
   for (int i = 0; i < 3; ++i) nav_filter_.UpdateAxis(i, z(i), sigma, pose.utime);
   last_good_pose_utime_ = std::max(last_good_pose_utime_, pose.utime);
   return PoseVerdict::kUsed;
+}
+
+std::optional<std::string> FlightSim::InconsistentPose(const Eigen::Vector3d& position_m,
+                                                       const Eigen::Quaterniond& world_from_body,
+                                                       int64_t utime) const {
+  const FailsafeOptions& g = options_.failsafe;
+  const Eigen::Vector3d innovation = position_m - nav_filter_.PositionAt(utime);
+  if (g.vision_gate_horizontal_m > 0 && innovation.head<2>().norm() > g.vision_gate_horizontal_m) {
+    return Fmt(innovation.head<2>().norm()) + " m horizontally from the predicted position";
+  }
+  if (g.vision_gate_vertical_m > 0 && std::abs(innovation.z()) > g.vision_gate_vertical_m) {
+    return Fmt(innovation.z()) + " m vertically from the predicted position (baro, range)";
+  }
+  if (g.vision_gate_tilt_deg > 0) {
+    // Tilt: the angle between the body z axes (yaw does not enter).
+    const Eigen::Vector3d z_vision = world_from_body * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d z_ahrs = nav_state_.world_from_body * Eigen::Vector3d::UnitZ();
+    const double tilt_deg = std::acos(std::clamp(z_vision.dot(z_ahrs), -1.0, 1.0)) * 180.0 / M_PI;
+    if (tilt_deg > g.vision_gate_tilt_deg) return "tilt " + Fmt(tilt_deg) + " deg from the AHRS";
+  }
+  return std::nullopt;
 }
 
 }  // namespace evp::flight

@@ -77,6 +77,13 @@ struct FailsafeOptions {
   std::string vision_alignment = "offset";  ///< offset: shift the visual frame onto the current
                                             ///< estimate at the first pose and at each reset;
                                             ///< none: take it as the take-off frame
+  /// Consistency gates of the visual estimate against the IMU-propagated navigation (which
+  /// the barometer and range sensor also correct) and the AHRS: a pose whose position is
+  /// further than these from the predicted one, or whose tilt differs from the AHRS tilt by
+  /// more, is rejected as inconsistent (a wrong map, a scale jump). 0 disables a gate.
+  double vision_gate_horizontal_m = 2.0;
+  double vision_gate_vertical_m = 1.0;
+  double vision_gate_tilt_deg = 10.0;
   template <class V>
   void Fields(V& v) {
     v("pose_max_age_s", pose_max_age_s, "s");
@@ -86,6 +93,9 @@ struct FailsafeOptions {
     v("gps_timeout_s", gps_timeout_s, "s");
     v("dead_reckoning_s", dead_reckoning_s, "s");
     v("vision_alignment", vision_alignment, "offset | none");
+    v("vision_gate_horizontal_m", vision_gate_horizontal_m, "m, 0 = off");
+    v("vision_gate_vertical_m", vision_gate_vertical_m, "m, 0 = off");
+    v("vision_gate_tilt_deg", vision_gate_tilt_deg, "deg, 0 = off");
   }
   void Check() const;
 };
@@ -170,7 +180,10 @@ struct VisionPose {
   double position_sigma_m = -1; ///< <0 unknown
 };
 
-enum class PoseVerdict { kUsed, kIgnored, kNotMetric, kStale, kFuture, kInvalid, kNotTracking };
+enum class PoseVerdict {
+  kUsed, kIgnored, kNotMetric, kStale, kFuture, kInvalid, kNotTracking,
+  kInconsistent,  ///< outside the consistency gates (FailsafeOptions::vision_gate_*)
+};
 const char* ToString(PoseVerdict v);
 
 /// body_from_camera of the downward camera (docs/architecture.md): camera x = body -y,
@@ -201,6 +214,8 @@ class FlightSim {
   double pose_age_s() const;
   int64_t poses_received() const { return poses_received_; }
   int64_t poses_rejected() const { return poses_rejected_; }
+  /// Poses rejected by the consistency gates (also counted in poses_rejected).
+  int64_t poses_inconsistent() const { return poses_inconsistent_; }
   const QuadState& truth() const { return model_.state(); }
   /// Camera pose of the true state: world_from_camera.
   Eigen::Isometry3d TrueWorldFromCamera() const;
@@ -230,6 +245,11 @@ class FlightSim {
   void UpdateNavigation();
   void UpdateSource();
   void CheckFailsafe();
+  /// Why a visual fix (body position in the navigation frame, attitude) fails the consistency
+  /// gates, or nullopt if it passes.
+  std::optional<std::string> InconsistentPose(const Eigen::Vector3d& position_m,
+                                              const Eigen::Quaterniond& world_from_body,
+                                              int64_t utime) const;
   void UpdateMission();
   void EnterFailsafe(const std::string& reason);
   void StartLanding(const Eigen::Vector3d& from);
@@ -282,7 +302,8 @@ class FlightSim {
   int64_t last_good_pose_utime_ = -1;
   bool newest_pose_metric_ = true;
   int newest_pose_state_ = 1;
-  int64_t poses_received_ = 0, poses_rejected_ = 0;
+  int64_t poses_received_ = 0, poses_rejected_ = 0, poses_inconsistent_ = 0;
+  bool newest_pose_inconsistent_ = false;  // the newest pose failed a consistency gate
   int64_t last_gps_fix_utime_ = -1;
 
   std::map<int64_t, CommandAck> acks_by_id_;
