@@ -233,8 +233,8 @@ struct AteFigures {
 };
 
 /// The reset counter of the map the drone landed with: that of the newest tracking metric pose
-/// before the LANDED telemetry (-1 if none). evp-fly-mission resets the map once in cruise, so
-/// a recording holds an earlier map the drone never flew on.
+/// before the LANDED telemetry (-1 if none). A recording can hold several maps (tracking lost,
+/// a new map, or a respawned evp-slam); one rigid alignment cannot fit two.
 inline int FlownMap(const FlightRecord& r) {
   int64_t landed = INT64_MAX;
   for (const auto& t : r.telemetry) {
