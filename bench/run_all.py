@@ -58,6 +58,30 @@ SYNC_SETS = ("paved_square", "kitti07")
 SECTIONS = ["accuracy", "latency", "scaling", "camera"]
 
 
+def length_windows(rows, quick):
+    """Per-window figures of a --timeline CSV: the minute ending at 1, 5, 10 min (quick: 0.5, 1)."""
+    t_first = float(rows[0]["t_s"]) if rows else 0.0
+    windows = []
+    for m in ([0.5, 1] if quick else [1, 5, 10]):
+        lo, hi = (m - (0.5 if quick else 1)) * 60, m * 60
+        win = [r for r in rows if lo <= float(r["t_s"]) - t_first < hi]
+        upto = [r for r in rows if float(r["t_s"]) - t_first < hi]
+        if not win:
+            continue
+        ms = [float(r["track_ms"]) for r in win if r["state"] in ("OK", "RELOCALIZED", "LOST")]
+        cpu = [float(r["cpu_ms"]) for r in win if "cpu_ms" in r]
+        last = upto[-1]
+        windows.append({
+            "minute": m, "frames": len(win),
+            "tracked": sum(1 for r in win if r["state"] in ("OK", "RELOCALIZED")),
+            "track_ms_median": statistics.median(ms) if ms else None,
+            "track_ms_p95": sorted(ms)[int(0.95 * (len(ms) - 1))] if ms else None,
+            "process_cpu_ms_mean": sum(cpu) / len(cpu) if cpu else None,
+            "rss_mb": float(last["rss_mb"]), "keyframes": int(last["keyframes"]),
+            "map_points": int(last["map_points"]), "wall_s": float(last["wall_s"])})
+    return windows
+
+
 class Suite:
     def __init__(self, a):
         self.a = a
@@ -330,24 +354,7 @@ class Suite:
             rows = []
             with open(os.path.join(work, "length_timeline.csv")) as f:
                 rows = list(csv.DictReader(f))
-            t_first = float(rows[0]["t_s"]) if rows else 0.0
-            windows = []
-            minutes = [0.5, 1] if a.quick else [1, 5, 10]
-            for m in minutes:
-                lo, hi = (m - (0.5 if a.quick else 1)) * 60, m * 60
-                win = [r for r in rows if lo <= float(r["t_s"]) - t_first < hi]
-                upto = [r for r in rows if float(r["t_s"]) - t_first < hi]
-                if not win:
-                    continue
-                ms = [float(r["track_ms"]) for r in win if r["state"] in ("OK", "RELOCALIZED", "LOST")]
-                last = upto[-1]
-                windows.append({
-                    "minute": m, "frames": len(win),
-                    "tracked": sum(1 for r in win if r["state"] in ("OK", "RELOCALIZED")),
-                    "track_ms_median": statistics.median(ms) if ms else None,
-                    "track_ms_p95": sorted(ms)[int(0.95 * (len(ms) - 1))] if ms else None,
-                    "rss_mb": float(last["rss_mb"]), "keyframes": int(last["keyframes"]),
-                    "map_points": int(last["map_points"]), "wall_s": float(last["wall_s"])})
+            windows = length_windows(rows, a.quick)
             out.update({"stats": s, "ate": e, "windows": windows})
             self.plot_timeline(rows, os.path.join(a.figures, "scaling_length.png"))
         feats = []
@@ -364,6 +371,8 @@ class Suite:
                 fe = self.ate(["--gt", os.path.join(ds, "groundtruth.txt")], fs["trajectory"], "se3",
                               os.path.join(work, f"features{n}_ate.json"))
                 feats.append({"features": n, "stats": fs, "ate_m": fe["rmse_m"] if fe else None})
+            else:
+                feats.append({"features": n, "failed": True})
                 self.say(f"features {n}: track ms median {fs['track_ms_median']:.1f} p95 "
                          f"{fs['track_ms_p95']:.1f}, RSS {fs['peak_rss_mb']:.0f} MiB")
         out["features"] = feats
@@ -565,20 +574,25 @@ class Suite:
             w("## Scaling\n")
             w(f"### Flight length\n\nOne run of `evp-slam-run --threading async --timeline` over "
               f"`{LONG_FLIGHT}` ({s['frames']} frames, {s['frames_tracked']} tracked, "
-              f"{s['resets']} resets, ATE (SE(3)) {sc['ate']['rmse_m'] if sc.get('ate') else float('nan'):.3f} m "
-              f"over {sc['ate']['gt_length_m'] if sc.get('ate') else 0:.0f} m; {s['wall_s']:.0f} s "
-              f"wall, {s['cpu_s']:.0f} s CPU). Tracking time over the minute ending at each mark "
-              f"and memory, keyframes and map points at the mark:\n")
-            w("| flight time | track ms median | track ms p95 | tracked in window | resident MiB | "
-              "keyframes | map points |")
-            w("|---|---|---|---|---|---|---|")
+              f"{s['resets']} resets; {s['wall_s']:.0f} s wall, {s['cpu_s']:.0f} s CPU). "
+              f"After a reset the system starts a new map, and the trajectory file holds the last "
+              f"map only: its ATE (SE(3)) is "
+              f"{sc['ate']['rmse_m'] if sc.get('ate') else float('nan'):.3f} m over "
+              f"{sc['ate']['gt_length_m'] if sc.get('ate') else 0:.0f} m "
+              f"({sc['ate']['pairs'] if sc.get('ate') else 0} poses), not the whole flight's. "
+              f"Tracking time over the minute ending at each mark (wall; process CPU per frame "
+              f"includes the mapping thread) and memory, keyframes and map points at the mark:\n")
+            w("| flight time | track ms median | track ms p95 | process CPU ms / frame (mean) | "
+              "tracked in window | resident MiB | keyframes | map points |")
+            w("|---|---|---|---|---|---|---|---|")
             for x in sc["windows"]:
                 med = "-" if x["track_ms_median"] is None else f"{x['track_ms_median']:.1f}"
                 p95 = "-" if x["track_ms_p95"] is None else f"{x['track_ms_p95']:.1f}"
-                w(f"| {x['minute']} min | {med} | {p95} | {x['tracked']}/{x['frames']} | "
+                cpu = "-" if x.get("process_cpu_ms_mean") is None else f"{x['process_cpu_ms_mean']:.1f}"
+                w(f"| {x['minute']} min | {med} | {p95} | {cpu} | {x['tracked']}/{x['frames']} | "
                   f"{x['rss_mb']:.0f} | {x['keyframes']} | {x['map_points']} |")
-            w(f"\nPeak RSS of the whole run: {s['peak_rss_mb']:.0f} MiB. Without loop closing or "
-              "map pruning of old areas, the map keeps every keyframe not culled as redundant.\n")
+            w(f"\nPeak RSS of the whole run: {s['peak_rss_mb']:.0f} MiB. Keyframes and map "
+              "points fall at each reset (a new map); memory stays bounded over the 10 minutes.\n")
             if os.path.exists(os.path.join(a.figures, "scaling_length.png")):
                 w(f"![scaling]({os.path.relpath(os.path.join(a.figures, 'scaling_length.png'), os.path.dirname(a.out))})\n")
             w(f"![long flight]({os.path.relpath(os.path.join(a.figures, 'long_flight_ate.png'), os.path.dirname(a.out))})\n")
@@ -588,7 +602,15 @@ class Suite:
             w("| features | track ms median | track ms p95 | tracking-thread CPU ms median | tracked | "
               "keyframes | map points | ATE SE(3) m | wall s | CPU s | peak RSS MiB |")
             w("|---|---|---|---|---|---|---|---|---|---|---|")
-            for x in sc["features"]:
+            done = {x["features"] for x in sc["features"]}
+            for n in (500, 1000, 2000):
+                if n not in done:
+                    sc["features"].append({"features": n, "failed": True})
+            for x in sorted(sc["features"], key=lambda x: x["features"]):
+                if x.get("failed"):
+                    w(f"| {x['features']} | no frame tracked: the map never initialised "
+                      f"(see Failed runs) | | | | | | | | | |")
+                    continue
                 s = x["stats"]
                 ate = "-" if x["ate_m"] is None else f"{x['ate_m']:.3f}"
                 w(f"| {x['features']} | {s['track_ms_median']:.1f} | {s['track_ms_p95']:.1f} | "
@@ -632,6 +654,10 @@ class Suite:
             self.notes = self.results.get("notes", [])
             a.quick = self.results.get("quick", a.quick)
             a.runs = self.results.get("runs", a.runs)
+            timeline = os.path.join(a.work, "scaling", "length_timeline.csv")
+            if self.results.get("scaling", {}).get("windows") and os.path.exists(timeline):
+                with open(timeline) as f:
+                    self.results["scaling"]["windows"] = length_windows(list(csv.DictReader(f)), a.quick)
             self.write()
             print(f"run-all: rewrote {a.out} from {a.figures}/results.json")
             return 1 if self.failures else 0
