@@ -164,6 +164,16 @@ class Suite:
         os.makedirs(work, exist_ok=True)
         traj = os.path.join(work, f"{tag}_trajectory.txt")
         stats = os.path.join(work, f"{tag}_stats.json")
+        if self.a.reuse_runs:
+            # Assemble from the runs already in the work folder (an interrupted suite).
+            if os.path.exists(traj) and os.path.exists(stats):
+                with open(stats) as f:
+                    s = json.load(f)
+                s["trajectory"] = traj
+                s["log"] = os.path.join(work, f"{tag}_slam.log")
+                return s
+            self.notes.append(f"{os.path.basename(work)} {tag}: not run (--reuse-runs)")
+            return None
         for f in (traj, stats):
             if os.path.exists(f):
                 os.remove(f)
@@ -720,6 +730,8 @@ def main():
     ap.add_argument("--figures", default=os.path.join(ROOT, "docs", "images", "bench"))
     ap.add_argument("--only", nargs="*", choices=SECTIONS,
                     help="run only these sections, keep the others from the last results.json")
+    ap.add_argument("--reuse-runs", action="store_true",
+                    help="run no SLAM: assemble from the runs already in the work folder")
     ap.add_argument("--report-only", action="store_true",
                     help="rewrite the Markdown from results.json without running anything")
     a = ap.parse_args()
