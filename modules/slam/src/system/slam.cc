@@ -349,6 +349,18 @@ bool Slam::CreateInitialMap(const InitialTwoView& init, Frame* current) {
     map_->Clear();
     return false;
   }
+  // With attitude telemetry: the two keyframes must have turned as the attitude says (a wrong
+  // two-view solution gives a rotated map that would be flown on as metric).
+  if (options_.world.use_telemetry && options_.world.max_init_rotation_error_deg > 0) {
+    const auto error_deg = aligner_->RotationErrorDeg(
+        map_->keyframe(id1)->utime_us, map_->keyframe(id2)->utime_us,
+        (map_->keyframe(id2)->cam_from_world * map_->keyframe(id1)->cam_from_world.inverse()).linear());
+    if (error_deg && *error_deg > options_.world.max_init_rotation_error_deg) {
+      counters_.Add("init.rejected_attitude");
+      map_->Clear();
+      return false;
+    }
+  }
   std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
   const double median = depths[depths.size() / 2];
   if (median <= 0) {

@@ -81,6 +81,18 @@ std::optional<double> WorldAligner::HeightAt(int64_t utime_us) const {
   return h;
 }
 
+std::optional<double> WorldAligner::RotationErrorDeg(int64_t utime1_us, int64_t utime2_us,
+                                                     const Eigen::Matrix3d& cam2_from_cam1) const {
+  const auto t1 = At(utime1_us);
+  const auto t2 = At(utime2_us);
+  if (!t1 || !t2 || !t1->attitude_valid || !t2->attitude_valid) return std::nullopt;
+  const Eigen::Matrix3d world_from_cam1 = t1->world_from_body.toRotationMatrix() * body_from_camera_;
+  const Eigen::Matrix3d world_from_cam2 = t2->world_from_body.toRotationMatrix() * body_from_camera_;
+  const Eigen::Matrix3d telemetry = world_from_cam2.transpose() * world_from_cam1;
+  const Eigen::AngleAxisd error(telemetry.transpose() * cam2_from_cam1);
+  return std::abs(error.angle()) * 180.0 / M_PI;
+}
+
 std::optional<MapSimilarity> WorldAligner::Align(Map* map) {
   if (!options_.use_telemetry || aligned_) return std::nullopt;
   const KeyFrame* root = map->keyframe(map->root());

@@ -26,6 +26,10 @@ struct WorldOptions {
   double drift_min_error = 0.03;      ///< correct when |height ratio - 1| exceeds this
   double drift_gain = 0.5;            ///< fraction of the log scale error corrected per keyframe
   int drift_min_points = 30;          ///< ground points a keyframe needs to measure its height
+  /// An initial map whose rotation between its two keyframes differs from the attitude
+  /// telemetry's by more than this is rejected (a wrong two-view solution, e.g. at a pitch-over),
+  /// deg; 0 = no check. Needs attitude telemetry at both keyframes' times.
+  double max_init_rotation_error_deg = 5.0;
 
   template <class V>
   void Fields(V& v) {
@@ -39,6 +43,7 @@ struct WorldOptions {
     v("drift_min_error", drift_min_error, "");
     v("drift_gain", drift_gain, "");
     v("drift_min_points", drift_min_points, "points");
+    v("max_init_rotation_error_deg", max_init_rotation_error_deg, "deg, 0 = off");
   }
   void Check() const;
 };

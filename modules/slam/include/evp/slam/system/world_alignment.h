@@ -49,6 +49,12 @@ class WorldAligner {
   /// Height of the body above ground at `utime_us`, m, if measurable.
   std::optional<double> HeightAt(int64_t utime_us) const;
 
+  /// Angle between the camera rotation cam2_from_cam1 (from vision) and the one the attitude
+  /// telemetry gives between `utime1_us` and `utime2_us`, degrees; nullopt without attitude
+  /// at both times.
+  std::optional<double> RotationErrorDeg(int64_t utime1_us, int64_t utime2_us,
+                                         const Eigen::Matrix3d& cam2_from_cam1) const;
+
   /// Aligns a fresh map whose root keyframe is the first camera at the origin. Caller holds the
   /// map lock. Returns the similarity applied, or nullopt (map untouched) without telemetry or
   /// ground points.
