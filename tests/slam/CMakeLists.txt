@@ -17,3 +17,9 @@ endif()
 
 # evp-slam-run's tests.
 add_subdirectory(apps)
+# The vocabulary and place-recognition tests render their images too.
+foreach(t slam_vocabulary)
+  if(TARGET ${t})
+    target_link_libraries(${t} PRIVATE evp_render)
+  endif()
+endforeach()
