@@ -4,4 +4,4 @@
 if(TARGET evp_camera_node)
   evp_add_app(evp_lcm_latency_bench SOURCES lcm_latency_bench.cc LINKS evp_camera_node)
 endif()
-evp_add_app(evp_slam_latency_bench SOURCES slam_latency_bench.cc LINKS evp_lcmtypes)
+evp_add_app(evp_slam_latency_bench SOURCES slam_latency_bench.cc LINKS evp_lcmtypes evp_common)

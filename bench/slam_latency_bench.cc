@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "evp/common/stats.h"
+#include "evp/common/time.h"
 #include "evp/image_t.hpp"
 #include "evp/pose_t.hpp"
 #include "evp/slam_status_t.hpp"
@@ -28,21 +30,6 @@ namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
 void OnSignal(int) { g_stop = 1; }
-
-int64_t WallUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(pos);
-  const double f = pos - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
 
 struct Listener {
   std::map<int64_t, int64_t> image_rx_us;  // capture utime -> receive wall time
@@ -56,7 +43,7 @@ struct Listener {
     last_rx_us = now;
   }
   void OnImage(const lcm::ReceiveBuffer* rb, const std::string&) {
-    const int64_t now = WallUs();
+    const int64_t now = evp::WallTimeUs();
     evp::image_t m;
     if (m.decode(rb->data, 0, rb->data_size) != static_cast<int>(rb->data_size)) {
       ++undecodable;
@@ -67,7 +54,7 @@ struct Listener {
     image_rx_us[m.header.utime] = now;
   }
   void OnPose(const lcm::ReceiveBuffer* rb, const std::string&) {
-    const int64_t now = WallUs();
+    const int64_t now = evp::WallTimeUs();
     evp::pose_t m;
     if (m.decode(rb->data, 0, rb->data_size) != static_cast<int>(rb->data_size)) {
       ++undecodable;
@@ -138,10 +125,10 @@ int main(int argc, char** argv) {
   lcm.subscribe("SLAM_STATUS" + suffix, &Listener::OnStatus, &l)->setQueueCapacity(1000);
   std::printf("evp_slam_latency_bench: listening on %s\n", url.c_str());
   std::fflush(stdout);
-  const int64_t start = WallUs();
+  const int64_t start = evp::WallTimeUs();
   while (!g_stop) {
     lcm.handleTimeout(100);
-    const int64_t now = WallUs();
+    const int64_t now = evp::WallTimeUs();
     if (now - start > max_s * 1e6) break;
     if (l.first_rx_us != 0 && now - l.last_rx_us > idle_s * 1e6) break;
   }
@@ -158,11 +145,11 @@ int main(int argc, char** argv) {
                 static_cast<long long>(l.poses_tracked), static_cast<long long>(matched),
                 static_cast<long long>(dropped), l.images ? 100.0 * dropped / l.images : 0.0,
                 static_cast<long long>(l.status_dropped), static_cast<long long>(l.status_rejected),
-                Percentile(l.latency_ms, 0.5), Percentile(l.latency_ms, 0.9),
-                Percentile(l.latency_ms, 0.99),
+                evp::Percentile(l.latency_ms, 0.5), evp::Percentile(l.latency_ms, 0.9),
+                evp::Percentile(l.latency_ms, 0.99),
                 l.latency_ms.empty() ? 0.0 : *std::max_element(l.latency_ms.begin(), l.latency_ms.end()),
-                Percentile(l.capture_latency_ms, 0.5), Percentile(l.capture_latency_ms, 0.99),
-                Percentile(l.processing_ms, 0.5), Percentile(l.processing_ms, 0.99), span_s,
+                evp::Percentile(l.capture_latency_ms, 0.5), evp::Percentile(l.capture_latency_ms, 0.99),
+                evp::Percentile(l.processing_ms, 0.5), evp::Percentile(l.processing_ms, 0.99), span_s,
                 span_s > 0 ? l.images / span_s : 0.0);
   std::printf("evp_slam_latency_bench: %s\n", line);
   if (!json.empty()) {
@@ -172,15 +159,15 @@ int main(int argc, char** argv) {
         << ",\n  \"dropped\": " << dropped << ",\n  \"slam_reported_dropped\": " << l.status_dropped
         << ",\n  \"slam_reported_rejected\": " << l.status_rejected
         << ",\n  \"undecodable\": " << l.undecodable
-        << ",\n  \"latency_ms_median\": " << Percentile(l.latency_ms, 0.5)
-        << ",\n  \"latency_ms_p90\": " << Percentile(l.latency_ms, 0.9)
-        << ",\n  \"latency_ms_p99\": " << Percentile(l.latency_ms, 0.99)
+        << ",\n  \"latency_ms_median\": " << evp::Percentile(l.latency_ms, 0.5)
+        << ",\n  \"latency_ms_p90\": " << evp::Percentile(l.latency_ms, 0.9)
+        << ",\n  \"latency_ms_p99\": " << evp::Percentile(l.latency_ms, 0.99)
         << ",\n  \"latency_ms_max\": "
         << (l.latency_ms.empty() ? 0.0 : *std::max_element(l.latency_ms.begin(), l.latency_ms.end()))
-        << ",\n  \"capture_latency_ms_median\": " << Percentile(l.capture_latency_ms, 0.5)
-        << ",\n  \"capture_latency_ms_p99\": " << Percentile(l.capture_latency_ms, 0.99)
-        << ",\n  \"processing_ms_median\": " << Percentile(l.processing_ms, 0.5)
-        << ",\n  \"processing_ms_p99\": " << Percentile(l.processing_ms, 0.99)
+        << ",\n  \"capture_latency_ms_median\": " << evp::Percentile(l.capture_latency_ms, 0.5)
+        << ",\n  \"capture_latency_ms_p99\": " << evp::Percentile(l.capture_latency_ms, 0.99)
+        << ",\n  \"processing_ms_median\": " << evp::Percentile(l.processing_ms, 0.5)
+        << ",\n  \"processing_ms_p99\": " << evp::Percentile(l.processing_ms, 0.99)
         << ",\n  \"span_s\": " << span_s << "\n}\n";
   }
   return l.images > 0 ? 0 : 1;

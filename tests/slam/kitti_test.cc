@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 
 #include "ate_util.h"
+#include "evp/common/stats.h"
 #include "evp/slam/system/settings.h"
 #include "evp/slam/system/slam.h"
 
@@ -28,14 +29,7 @@ std::string KittiDir() {
   return ::stat((dir + "/times.txt").c_str(), &st) == 0 ? dir : "";
 }
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
-double P95(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[static_cast<std::size_t>(0.95 * (v.size() - 1))];
-}
+double P95(const std::vector<double>& v) { return Percentile(v, 0.95); }
 
 struct KittiRun {
   int init = -1;

@@ -14,6 +14,7 @@
 #include <sys/stat.h>
 
 #include "evp/camera/sources.h"
+#include "evp/common/stats.h"
 #include "evp/slam/system/settings.h"
 #include "lcmlog_source.h"
 
@@ -33,15 +34,6 @@ const char* kUsage =
 bool Exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
-}
-
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(pos);
-  const double f = pos - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
 void Progress(int64_t done, int64_t total, const TrackResult& r) {

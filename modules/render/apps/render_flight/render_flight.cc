@@ -11,6 +11,7 @@
 #include <random>
 
 #include "evp/common/options.h"
+#include "evp/common/stats.h"
 
 namespace evp::render {
 
@@ -70,13 +71,10 @@ Eigen::Quaterniond Q(const Eigen::Matrix3d& r) { return Eigen::Quaterniond(r).no
 
 void Percentiles(std::vector<double> v, double* median, double* p95, double* max, double* mean) {
   if (v.empty()) return;
-  double sum = 0.0;
-  for (double x : v) sum += x;
-  *mean = sum / v.size();
-  std::sort(v.begin(), v.end());
-  *median = v[v.size() / 2];
-  *p95 = v[std::min(v.size() - 1, std::size_t(0.95 * v.size()))];
-  *max = v.back();
+  *mean = Mean(v);
+  *median = Median(v);
+  *p95 = Percentile(v, 0.95);
+  *max = *std::max_element(v.begin(), v.end());
 }
 
 std::ofstream Open(const fs::path& p) {

@@ -3,14 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "evp/common/stats.h"
+
 namespace evp::slam {
 namespace {
 constexpr std::size_t kMaxSamples = 20000;
 
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 }  // namespace
 
 WorldAligner::WorldAligner(const WorldOptions& options) { Configure(options); }
