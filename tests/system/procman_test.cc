@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "evp/common/time.h"
 #include "support/netns.h"
 #include "system_test_util.h"
 
@@ -79,11 +80,6 @@ std::vector<pid_t> NetnsPids(const std::string& name) {
   }
   std::sort(pids.begin(), pids.end());
   return pids;
-}
-
-int64_t WallUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 /// The recording of a completed short mission: flown on the estimate, landed, no failsafe.
@@ -160,6 +156,21 @@ TEST(ProcmanSystem, TwoHostsSimMissionFromEvpPmdThenStopAllLeavesNoProcess) {
   ExpectCompletedOnVision(log);
 }
 
+/// Starts what scripts/sim-mission runs, inside `ns`: a lone-ranger sheriff (-l, its own deputy)
+/// on procman/evp-local.pmd running the sim-mission script with the short mission, output to
+/// the run's sheriff.out.
+std::unique_ptr<ChildProcess> StartLoneRangerSimMission(const evp::test::ScopedNetns& ns,
+                                                        const RunDir& run) {
+  setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0", 1);
+  setenv("EVP_MISSION", kShortMission, 1);
+  return std::make_unique<ChildProcess>(
+      std::vector<std::string>{"ip", "netns", "exec", ns.name(),
+                               procman::test::BinDir() + "/evp-sheriff", "-l", "-n",
+                               "--on-script-complete", "exit",
+                               SourceDir() + "/procman/evp-local.pmd", "sim-mission"},
+      run.File("sheriff.out"));
+}
+
 TEST(ProcmanSystem, OneHostLoneRangerSimMissionFromEvpLocalPmd) {
   if (geteuid() != 0) GTEST_SKIP() << "needs root for ip netns";
   std::string left;
@@ -168,13 +179,8 @@ TEST(ProcmanSystem, OneHostLoneRangerSimMissionFromEvpLocalPmd) {
   const std::vector<ino_t> here = {NetnsNamed(ns.name())};
   RunDir run;
   ASSERT_TRUE(run.ok());
-  setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0", 1);
-  setenv("EVP_MISSION", kShortMission, 1);
-  // The command scripts/sim-mission runs.
-  ChildProcess sheriff({"ip", "netns", "exec", ns.name(), procman::test::BinDir() + "/evp-sheriff",
-                        "-l", "-n", "--on-script-complete", "exit",
-                        SourceDir() + "/procman/evp-local.pmd", "sim-mission"},
-                       run.File("sheriff.out"));
+  const std::unique_ptr<ChildProcess> sheriff_process = StartLoneRangerSimMission(ns, run);
+  ChildProcess& sheriff = *sheriff_process;
   ASSERT_EQ(sheriff.ExitCode(400000), 0) << sheriff.Output();
   EXPECT_NE(sheriff.Output().find("[localhost] mission: Stopped (OK)"), std::string::npos)
       << sheriff.Output();
@@ -194,19 +200,15 @@ TEST(ProcmanSystem, SlamKilledMidFlightIsRespawnedAndTheFlightRecovers) {
   const std::vector<ino_t> here = {NetnsNamed(ns.name())};
   RunDir run;
   ASSERT_TRUE(run.ok());
-  setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0", 1);
-  setenv("EVP_MISSION", kShortMission, 1);
-  ChildProcess sheriff({"ip", "netns", "exec", ns.name(), procman::test::BinDir() + "/evp-sheriff",
-                        "-l", "-n", "--on-script-complete", "exit",
-                        SourceDir() + "/procman/evp-local.pmd", "sim-mission"},
-                       run.File("sheriff.out"));
+  const std::unique_ptr<ChildProcess> sheriff_process = StartLoneRangerSimMission(ns, run);
+  ChildProcess& sheriff = *sheriff_process;
   std::string out;
   ASSERT_EQ(Mission("wait flying --source vision --timeout 200", &out, ns.Exec()), 0)
       << out << sheriff.Output();
   const auto slam = Running("evp-slam", here);
   ASSERT_EQ(slam.size(), 1u);
   // SLAM crashes.
-  const int64_t killed_us = WallUs();
+  const int64_t killed_us = evp::WallTimeUs();
   kill(slam[0], SIGKILL);
   // The deputy respawns it (evp-local.pmd: auto_respawn).
   EXPECT_TRUE(Eventually([&] {
