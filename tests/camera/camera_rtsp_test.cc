@@ -15,6 +15,7 @@
 #include "evp/camera/camera_node.h"
 #include "evp/camera/sources.h"
 #include "evp/common/time.h"
+#include "live_read.h"
 #include "process.h"
 #include "support/netns.h"
 
@@ -71,28 +72,13 @@ TEST(CameraRtsp, ReadsAnRtspStreamThenReportsItsEnd) {
   o.max_read_failures = 2;
   std::unique_ptr<ImageSource> s = OpenImageSource(o);
   EXPECT_NE(s->Describe().find("stream rtsp://127.0.0.1"), std::string::npos) << s->Describe();
-  SourceFrame f;
-  std::string why;
-  int ok = 0;
-  SourceStatus st = SourceStatus::kOk;
-  const int64_t t0 = WallTimeUs();
-  for (int i = 0; i < 400; ++i) {
-    st = s->Next(&f, &why);
-    if (st == SourceStatus::kOk) {
-      ++ok;
-      EXPECT_EQ(f.image.cols, 320);
-      EXPECT_EQ(f.image.rows, 240);
-      EXPECT_GE(f.utime, t0);  // live sources are stamped with wall time at capture
-    } else if (st != SourceStatus::kSkip) {
-      break;
-    }
-  }
-  std::printf("RTSP: %d frames read, then: %s\n", ok, why.c_str());
-  EXPECT_GE(ok, 30) << why;
-  EXPECT_LE(ok, 60);  // never more frames than were served
+  const test::LiveRead r = test::ReadUntilStopped(s.get(), 400, 320, 240);
+  std::printf("RTSP: %d frames read, then: %s\n", r.frames_ok, r.why.c_str());
+  EXPECT_GE(r.frames_ok, 30) << r.why;
+  EXPECT_LE(r.frames_ok, 60);  // never more frames than were served
   // The server's stream ended: for a live source that is an error (the camera is gone).
-  EXPECT_EQ(st, SourceStatus::kError) << why;
-  EXPECT_FALSE(why.empty());
+  EXPECT_EQ(r.last, SourceStatus::kError) << r.why;
+  EXPECT_FALSE(r.why.empty());
 }
 
 TEST(CameraRtsp, NodeReportsAServerKilledMidStreamAsSourceError) {

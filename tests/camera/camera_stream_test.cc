@@ -14,6 +14,7 @@
 #include "evp/camera/camera_node.h"
 #include "evp/camera/sources.h"
 #include "evp/common/time.h"
+#include "live_read.h"
 #include "support/netns.h"
 #include "test_images.h"
 
@@ -88,26 +89,11 @@ TEST(CameraStream, ReadsAnHttpMjpegStreamThenReportsItsLoss) {
   o.max_read_failures = 2;
   std::unique_ptr<ImageSource> s = OpenImageSource(o);
   EXPECT_NE(s->Describe().find("stream http://127.0.0.1"), std::string::npos) << s->Describe();
-  SourceFrame f;
-  std::string why;
-  int ok = 0;
-  SourceStatus st = SourceStatus::kOk;
-  const int64_t t0 = WallTimeUs();
-  for (int i = 0; i < 200; ++i) {
-    st = s->Next(&f, &why);
-    if (st == SourceStatus::kOk) {
-      ++ok;
-      EXPECT_EQ(f.image.cols, 320);
-      EXPECT_EQ(f.image.rows, 240);
-      EXPECT_GE(f.utime, t0);  // live sources are stamped with wall time at capture
-    } else if (st != SourceStatus::kSkip) {
-      break;
-    }
-  }
-  EXPECT_GE(ok, 20) << why;
+  const test::LiveRead r = test::ReadUntilStopped(s.get(), 200, 320, 240);
+  EXPECT_GE(r.frames_ok, 20) << r.why;
   // The server closed after its frames: the stream is gone, which is an error, not an end.
-  EXPECT_EQ(st, SourceStatus::kError) << why;
-  EXPECT_FALSE(why.empty());
+  EXPECT_EQ(r.last, SourceStatus::kError) << r.why;
+  EXPECT_FALSE(r.why.empty());
 }
 
 TEST(CameraStream, NodeReportsALostStreamAsSourceError) {
