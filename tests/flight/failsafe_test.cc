@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 
 #include "evp/flight/flight_sim.h"
 #include "flight_test_util.h"
@@ -38,14 +39,20 @@ FlightOptions GpsDeniedAfter(double seconds, int64_t seed) {
   return o;
 }
 
+/// Settles 0.5 s on the ground, then configures the lawnmower, enables estimation and starts
+/// (command ids 1-3), calling `tick` (the pose feed) at every step.
+void StartLawnmowerOnVision(FlightSim* sim, const std::function<void()>& tick) {
+  RunFor(sim, 0.5, tick);
+  ASSERT_TRUE(sim->HandleCommand(Configure(1, Lawnmower()))->accepted);
+  ASSERT_TRUE(sim->HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
+  ASSERT_TRUE(sim->HandleCommand(Cmd(3, kCmdStart))->accepted);
+}
+
 TEST(Failsafe, FliesOnTheVisualPoseWithGpsDenied) {
   FlightSim sim(GpsDeniedAfter(5.0, 41));
   TruePoseFeed feed(&sim, 30, 0.08, 0.02, 7);
   auto tick = [&] { feed.Tick(); };
-  RunFor(&sim, 0.5, tick);
-  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  ASSERT_NO_FATAL_FAILURE(StartLawnmowerOnVision(&sim, tick));
   double worst = 0;
   RunUntil(&sim, 200, [&] { return sim.state() == MissionState::kLanded; }, [&] {
     tick();
@@ -67,10 +74,7 @@ TEST(Failsafe, EstimateStopsThenHoverThenLand) {
   FlightSim sim(GpsDeniedAfter(5.0, 42));
   TruePoseFeed feed(&sim, 30, 0.08, 0.02, 8);
   auto tick = [&] { feed.Tick(); };
-  RunFor(&sim, 0.5, tick);
-  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  ASSERT_NO_FATAL_FAILURE(StartLawnmowerOnVision(&sim, tick));
   RunFor(&sim, 20, tick);
   ASSERT_EQ(sim.state(), MissionState::kFlying);
   ASSERT_EQ(sim.source(), PositionSource::kVision);
@@ -139,10 +143,7 @@ TEST(Failsafe, TrackingLostIsNamedInTheReason) {
   FlightSim sim(GpsDeniedAfter(8.0, 44));
   TruePoseFeed feed(&sim, 30, 0.05, 0.0, 10);
   auto tick = [&] { feed.Tick(); };
-  RunFor(&sim, 0.5, tick);
-  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  ASSERT_NO_FATAL_FAILURE(StartLawnmowerOnVision(&sim, tick));
   RunFor(&sim, 12, tick);
   feed.tracking_state = 2;  // STATE_LOST
   RunUntil(&sim, 5, [&] { return sim.state() == MissionState::kFailsafe; }, tick);
@@ -154,10 +155,7 @@ TEST(Failsafe, RelocalizationRealignsWithoutAJump) {
   FlightSim sim(GpsDeniedAfter(3.0, 45));
   TruePoseFeed feed(&sim, 30, 0.05, 0.0, 11);
   auto tick = [&] { feed.Tick(); };
-  RunFor(&sim, 0.5, tick);
-  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  ASSERT_NO_FATAL_FAILURE(StartLawnmowerOnVision(&sim, tick));
   RunFor(&sim, 10, tick);
   // A new map: same world frame here, new reset counter -> the frame is re-aligned, the
   // flight continues on vision.
@@ -179,10 +177,7 @@ TEST(Failsafe, WrongMapIsRejectedAndTheDroneDoesNotFlyAway) {
   FlightSim sim(GpsDeniedAfter(5.0, 46));
   TruePoseFeed feed(&sim, 30, 0.08, 0.02, 12);
   auto tick = [&] { feed.Tick(); };
-  RunFor(&sim, 0.5, tick);
-  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  ASSERT_NO_FATAL_FAILURE(StartLawnmowerOnVision(&sim, tick));
   RunFor(&sim, 12, tick);
   ASSERT_EQ(sim.source(), PositionSource::kVision);
   ASSERT_EQ(sim.poses_inconsistent(), 0);
@@ -212,10 +207,7 @@ TEST(Failsafe, PositionJumpWithoutAResetIsRejected) {
   FlightSim sim(GpsDeniedAfter(5.0, 47));
   TruePoseFeed feed(&sim, 30, 0.08, 0.02, 13);
   auto tick = [&] { feed.Tick(); };
-  RunFor(&sim, 0.5, tick);
-  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  ASSERT_NO_FATAL_FAILURE(StartLawnmowerOnVision(&sim, tick));
   RunFor(&sim, 10, tick);
   feed.distort = [](VisionPose* p) { p->camera_position_m.x() += 5.0; };
   RunFor(&sim, 0.5, tick);
@@ -253,10 +245,7 @@ TEST(Failsafe, MayHoldOnGpsWhenAllowed) {
   FlightSim sim(o);
   TruePoseFeed feed(&sim, 30, 0.08, 0.02, 12);
   auto tick = [&] { feed.Tick(); };
-  RunFor(&sim, 0.5, tick);
-  ASSERT_TRUE(sim.HandleCommand(Configure(1, Lawnmower()))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(2, kCmdEnableEstimation))->accepted);
-  ASSERT_TRUE(sim.HandleCommand(Cmd(3, kCmdStart))->accepted);
+  ASSERT_NO_FATAL_FAILURE(StartLawnmowerOnVision(&sim, tick));
   RunFor(&sim, 15, tick);
   ASSERT_EQ(sim.source(), PositionSource::kVision);
   feed.enabled = false;
