@@ -238,5 +238,27 @@ TEST(ImageDecode, RawStrideAndBadPayloads) {
   EXPECT_EQ(why, "corrupt_jpeg");
 }
 
+// A restarted evp-slam must not reuse the reset counters of the process before it: the base is
+// the start time in seconds since 2020, so each restart (a second or more later) starts higher,
+// and the drone sees the jump even in MAVLink's 8-bit field unless it lands exactly on a multiple
+// of 256 s plus the same number of resets.
+TEST(ResetCounter, BaseIsStartTimeSince2020OrZero) {
+  SlamNodeOptions options;
+  options.reset_counter_base = "start_time";
+  constexpr int64_t k2020_us = int64_t{1577836800} * 1000000;
+  EXPECT_EQ(ResetCounterBase(options, k2020_us), 0);
+  EXPECT_EQ(ResetCounterBase(options, k2020_us + 61'500'000), 61);  // whole seconds
+  const int32_t before = ResetCounterBase(options, k2020_us + int64_t{220'000'000} * 1'000'000);
+  const int32_t after = ResetCounterBase(options, k2020_us + int64_t{220'000'001} * 1'000'000);
+  EXPECT_EQ(after, before + 1);
+  EXPECT_EQ(ResetCounterBase(options, 0), 0);  // a clock before 2020 clamps, never negative
+  // Headroom: far in the future the base saturates at 2^30, leaving 2^30 resets in the int32.
+  EXPECT_EQ(ResetCounterBase(options, k2020_us + (int64_t{1} << 62)), int32_t{1} << 30);
+  options.reset_counter_base = "zero";
+  EXPECT_EQ(ResetCounterBase(options, k2020_us + 5'000'000), 0);
+  options.reset_counter_base = "boot";
+  EXPECT_THROW(options.Check(), ConfigError);
+}
+
 }  // namespace
 }  // namespace evp::slam_node
