@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include "evp/common/binary_io.h"
 #include "evp/slam/match/hamming.h"
 
 namespace evp::slam {
@@ -135,31 +136,6 @@ struct Trainer {
   }
 };
 
-void PutU32(std::string* s, uint32_t v) {
-  for (int i = 0; i < 4; ++i) s->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-void PutU64(std::string* s, uint64_t v) {
-  for (int i = 0; i < 8; ++i) s->push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-}
-uint32_t GetU32(const std::string& s, std::size_t at) {
-  uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<uint8_t>(s[at + i])) << (8 * i);
-  return v;
-}
-uint64_t GetU64(const std::string& s, std::size_t at) {
-  uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(static_cast<uint8_t>(s[at + i])) << (8 * i);
-  return v;
-}
-uint64_t Fnv1a(const std::string& s, std::size_t n) {
-  uint64_t h = 1469598103934665603ULL;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<uint8_t>(s[i]);
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
-
 }  // namespace
 
 Vocabulary Vocabulary::Train(const VocabularyOptions& options, const std::vector<cv::Mat>& images) {
@@ -264,31 +240,31 @@ void Vocabulary::Transform(const cv::Mat& descriptors, BowVector* bow, FeatureVe
 }
 
 std::string Vocabulary::Serialize() const {
-  std::string s(kMagic, 8);
-  PutU32(&s, kVersion);
-  PutU32(&s, static_cast<uint32_t>(branching_));
-  PutU32(&s, static_cast<uint32_t>(levels_));
-  PutU32(&s, static_cast<uint32_t>(nodes_.size()));
+  ByteWriter w;
+  w.Bytes(kMagic, sizeof(kMagic));
+  w.U32(kVersion);
+  w.U32(static_cast<uint32_t>(branching_));
+  w.U32(static_cast<uint32_t>(levels_));
+  w.U32(static_cast<uint32_t>(nodes_.size()));
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
-    PutU32(&s, i == 0 ? kNoParent : nodes_[i].parent);
-    uint64_t bits;
-    std::memcpy(&bits, &nodes_[i].weight, 8);
-    PutU64(&s, bits);
-    s.append(reinterpret_cast<const char*>(nodes_[i].descriptor.data()), 32);
+    w.U32(i == 0 ? kNoParent : nodes_[i].parent);
+    w.F64(nodes_[i].weight);
+    w.Bytes(nodes_[i].descriptor.data(), 32);
   }
-  PutU64(&s, Fnv1a(s, s.size()));
-  return s;
+  w.U64(Fnv1a64(w.bytes().data(), w.bytes().size()));
+  return w.bytes();
 }
 
 Vocabulary Vocabulary::Deserialize(const std::string& s) {
   auto fail = [](const std::string& why) { throw VocabularyError("bad vocabulary: " + why); };
   if (s.size() < kHeaderBytes + 8) fail("truncated (" + std::to_string(s.size()) + " bytes)");
   if (std::memcmp(s.data(), kMagic, 8) != 0) fail("not a vocabulary file (wrong magic)");
-  const uint32_t version = GetU32(s, 8);
+  const uint32_t version = ByteReader(s, 8, 12).U32();
   if (version != kVersion) {
     fail("version " + std::to_string(version) + ", this build reads " + std::to_string(kVersion));
   }
-  const uint32_t k = GetU32(s, 12), levels = GetU32(s, 16), count = GetU32(s, 20);
+  ByteReader header(s, 12, kHeaderBytes);
+  const uint32_t k = header.U32(), levels = header.U32(), count = header.U32();
   if (k < 2 || k > 64 || levels < 1 || levels > 8) fail("branching or levels out of range");
   if (count < 1 || count > 50000000u) fail("node count " + std::to_string(count));
   const std::size_t expected = kHeaderBytes + static_cast<std::size_t>(count) * kNodeBytes + 8;
@@ -296,21 +272,20 @@ Vocabulary Vocabulary::Deserialize(const std::string& s) {
     fail((s.size() < expected ? "truncated: " : "trailing bytes: ") + std::to_string(s.size()) +
          " bytes, expected " + std::to_string(expected));
   }
-  if (GetU64(s, expected - 8) != Fnv1a(s, expected - 8)) fail("checksum mismatch (corrupt file)");
+  if (ByteReader(s, expected - 8, expected).U64() != Fnv1a64(s.data(), expected - 8)) fail("checksum mismatch (corrupt file)");
   Vocabulary voc;
   voc.branching_ = static_cast<int>(k);
   voc.levels_ = static_cast<int>(levels);
   voc.nodes_.resize(count);
-  std::size_t at = kHeaderBytes;
-  for (uint32_t i = 0; i < count; ++i, at += kNodeBytes) {
+  ByteReader r(s, kHeaderBytes, expected - 8);
+  for (uint32_t i = 0; i < count; ++i) {
     Node& n = voc.nodes_[i];
-    const uint32_t parent = GetU32(s, at);
+    const uint32_t parent = r.U32();
     if (i == 0 ? parent != kNoParent : parent >= i) fail("node " + std::to_string(i) + ": bad parent");
     n.parent = i == 0 ? 0 : parent;
-    const uint64_t bits = GetU64(s, at + 4);
-    std::memcpy(&n.weight, &bits, 8);
+    n.weight = r.F64();
     if (!std::isfinite(n.weight) || n.weight < 0) fail("node " + std::to_string(i) + ": bad weight");
-    std::memcpy(n.descriptor.data(), s.data() + at + 12, 32);
+    r.Bytes(n.descriptor.data(), 32);
   }
   voc.Finish();
   for (const Node& n : voc.nodes_) {
