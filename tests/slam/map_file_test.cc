@@ -151,6 +151,25 @@ TEST(MapFile, RoundTripKeepsEverything) {
   EXPECT_EQ(SerializeMap(*again.map, loaded.info), SerializeMap(back, loaded.info));
 }
 
+TEST(MapFile, LoadingIntoAMapReplacesItOnlyWhenTheFileIsGood) {
+  const std::unique_ptr<Map> saved = MakeMap();
+  const std::string bytes = SerializeMap(*saved, {});
+  Map map;
+  std::vector<cv::KeyPoint> kps(3, cv::KeyPoint(5, 5, 31));
+  auto kf = std::make_unique<KeyFrame>();
+  kf->features = std::make_shared<Features>(kps, cv::Mat::zeros(3, 32, CV_8U), ScaleLevels::Make(8, 1.2),
+                                            PinholeIntrinsics{420, 420, 320, 190}, ImageBounds{0, 640, 0, 380});
+  map.AddKeyFrame(std::move(kf));
+  std::string corrupt = bytes;
+  corrupt[bytes.size() / 3] ^= 1;
+  EXPECT_THROW(DeserializeMapInto(corrupt, &map), MapFileError);
+  EXPECT_EQ(map.NumKeyFrames(), 1) << "a bad file leaves the map as it was";
+  DeserializeMapInto(bytes, &map);
+  EXPECT_EQ(map.NumKeyFrames(), saved->NumKeyFrames());
+  EXPECT_EQ(map.NumPoints(), saved->NumPoints());
+  EXPECT_EQ(map.KeyFrameIds().front().value, 0);
+}
+
 TEST(MapFile, EmptyMapRoundTrips) {
   const Map empty;
   const LoadedMap back = DeserializeMap(SerializeMap(empty, {}));

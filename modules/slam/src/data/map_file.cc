@@ -213,7 +213,7 @@ std::string SerializeMap(const Map& map, const MapFileInfo& info) {
   return std::move(bytes);
 }
 
-LoadedMap DeserializeMap(const std::string& bytes, int covisibility_min_shared) {
+MapFileInfo DeserializeMapInto(const std::string& bytes, Map* map_out) {
   auto fail = [](const std::string& why) -> void { throw MapFileError("bad map: " + why); };
   if (bytes.size() < kHeaderBytes + 8) fail("truncated (" + std::to_string(bytes.size()) + " bytes)");
   if (std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) fail("not an EVP map file (wrong magic)");
@@ -231,15 +231,15 @@ LoadedMap DeserializeMap(const std::string& bytes, int covisibility_min_shared) 
   ByteReader sum(bytes, bytes.size() - 8, bytes.size());
   if (sum.U64() != Fnv1a64(bytes.data(), bytes.size() - 8)) fail("checksum mismatch (corrupt file)");
 
-  LoadedMap out;
+  MapFileInfo info;
   std::vector<KeyFrameRecord> keyframes;
   std::vector<PointRecord> points;
   try {
     ByteReader r(bytes, kHeaderBytes, bytes.size() - 8);
-    out.info.world_frame = r.I32();
-    if (out.info.world_frame != 0 && out.info.world_frame != 1) r.Fail("unknown world frame");
-    out.info.saved_utime_us = r.I64();
-    out.info.description = r.String(kMaxDescriptionBytes);
+    info.world_frame = r.I32();
+    if (info.world_frame != 0 && info.world_frame != 1) r.Fail("unknown world frame");
+    info.saved_utime_us = r.I64();
+    info.description = r.String(kMaxDescriptionBytes);
     const uint32_t nk = r.Count(kKeyFrameMinBytes);
     for (uint32_t i = 0; i < nk; ++i) keyframes.push_back(GetKeyFrame(&r));
     const uint32_t np = r.Count(kPointMinBytes);
@@ -280,8 +280,8 @@ LoadedMap DeserializeMap(const std::string& bytes, int covisibility_min_shared) 
 
   // Build the new map: keyframes in saved order, points, then per keyframe in order its
   // observations and connections (so each parent is an earlier keyframe, as at insertion).
-  out.map = std::make_unique<Map>(covisibility_min_shared);
-  Map& map = *out.map;
+  Map& map = *map_out;
+  map.Clear();
   std::unordered_map<int64_t, KeyFrameId> new_kf;
   for (KeyFrameRecord& rec : keyframes) new_kf[rec.id] = map.AddKeyFrame(std::move(rec.keyframe));
   std::vector<std::vector<std::pair<int, MapPointId>>> observations_of(keyframes.size());
@@ -304,6 +304,13 @@ LoadedMap DeserializeMap(const std::string& bytes, int covisibility_min_shared) 
     map.UpdateConnections(ids[i]);
   }
   for (KeyFrameId id : ids) map.UpdateConnections(id);
+  return info;
+}
+
+LoadedMap DeserializeMap(const std::string& bytes, int covisibility_min_shared) {
+  LoadedMap out;
+  out.map = std::make_unique<Map>(covisibility_min_shared);
+  out.info = DeserializeMapInto(bytes, out.map.get());
   return out;
 }
 

@@ -46,9 +46,12 @@ struct LoadedMap {
 
 /// The bytes of `map` (the caller holds map.mutex() if the map is shared).
 std::string SerializeMap(const Map& map, const MapFileInfo& info);
-/// Parses bytes written by SerializeMap. Throws MapFileError (truncated, wrong magic or version,
-/// checksum mismatch, ids or indices that do not refer to what they should, non-finite values).
-/// `covisibility_min_shared` is the new Map's covisibility threshold.
+/// Parses bytes written by SerializeMap into `map`, replacing what it held (cleared first; the
+/// caller holds its mutex if it is shared). Throws MapFileError (truncated, wrong magic or
+/// version, checksum mismatch, ids or indices that do not refer to what they should, non-finite
+/// values) and then leaves `map` untouched: everything is checked before the map is changed.
+MapFileInfo DeserializeMapInto(const std::string& bytes, Map* map);
+/// DeserializeMap into a new Map whose covisibility threshold is `covisibility_min_shared`.
 LoadedMap DeserializeMap(const std::string& bytes, int covisibility_min_shared = 15);
 
 /// Writes SerializeMap(map, info) to `path` (via a temporary file renamed into place, so a
