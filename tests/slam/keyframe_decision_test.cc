@@ -49,6 +49,27 @@ TEST(KeyFrameDecision, BusyMapperDefersAndMinFramesWaits) {
   EXPECT_TRUE(ShouldInsertKeyFrame(in, o));
 }
 
+// ORB-SLAM2 interrupts a busy mapper's bundle adjustment only when a keyframe is due by
+// max_frames (c1a), not as soon as min_frames allows one: interrupting after min_frames (2)
+// cut nearly every local BA short in async mode (69 of 76 on the rendered long flight), the map
+// thinned out and tracking was lost mid-row.
+TEST(KeyFrameDecision, BusyMapperIsInterruptedOnlyWhenAKeyFrameIsDue) {
+  const KeyFrameDecisionOptions o;  // min_frames 2, max_frames 10
+  auto in = Base();
+  in.mapping_idle = false;
+  in.frames_since_keyframe = o.min_frames;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kNone);
+  in.frames_since_keyframe = o.max_frames - 1;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kNone);
+  in.frames_since_keyframe = o.max_frames;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kInterruptMapping);
+  in.tracked_inliers = 190;  // strong tracking: nothing to do even when due
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kNone);
+  in.tracked_inliers = 100;
+  in.mapping_idle = true;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kInsert);
+}
+
 TEST(KeyFrameDecision, RightAfterRelocalizationWaitsInABigMap) {
   auto in = Base();
   in.num_keyframes = 50;

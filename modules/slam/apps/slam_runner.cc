@@ -399,6 +399,11 @@ RunStats RunSlam(const RunnerArgs& args) {
     }
   }
   stats.rejected = rejected;
+  if (args.log_frames) {
+    for (const auto& [name, n] : slam.counters().Snapshot()) {
+      std::cerr << "slam: " << name << ": " << n << "\n";
+    }
+  }
   if (log_source) {
     for (const auto& [name, n] : log_source->counters().Snapshot()) {
       std::cerr << "lcmlog: " << name << ": " << n << "\n";

@@ -365,7 +365,7 @@ int Tracker::TrackLocalMap(Frame* frame, float radius_multiplier) {
   return inliers;
 }
 
-bool Tracker::NeedKeyFrame(const Frame& frame, bool mapping_idle) const {
+KeyFrameAction Tracker::DecideKeyFrame(const Frame& frame, bool mapping_idle) const {
   KeyFrameDecisionInput in;
   in.frames_since_keyframe = frame.id.value - last_keyframe_frame_.value;
   in.frames_since_relocalization = frame.id.value - last_relocalization_frame_.value;
@@ -374,7 +374,7 @@ bool Tracker::NeedKeyFrame(const Frame& frame, bool mapping_idle) const {
   in.tracked_inliers = last_inliers_;
   in.reference_points =
       map_->TrackedPoints(reference_, KeyFrameMinObservations(in.num_keyframes, options_.keyframe));
-  return ShouldInsertKeyFrame(in, options_.keyframe);
+  return evp::slam::DecideKeyFrame(in, options_.keyframe);
 }
 
 KeyFrameId Tracker::InsertKeyFrame(Frame* frame) {

@@ -260,9 +260,10 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
         r.tracked_features = tracker_->last_inliers();
         r.method = tracker_->last_method();
         const bool idle = !queue_ || (queue_->size() == 0 && !mapper_busy_);
-        if (tracker_->NeedKeyFrame(frame, idle)) {
+        const KeyFrameAction action = tracker_->DecideKeyFrame(frame, idle);
+        if (action == KeyFrameAction::kInsert) {
           new_kf = tracker_->InsertKeyFrame(&frame);
-        } else if (!idle && tracker_->NeedKeyFrame(frame, true)) {
+        } else if (action == KeyFrameAction::kInterruptMapping) {
           abort_ba_ = true;  // ORB-SLAM: interrupt the BA so that the mapper gets ready
         }
       }

@@ -45,7 +45,19 @@ struct KeyFrameDecisionInput {
   int reference_points = 0;       ///< points of the reference keyframe with >= min_observations
 };
 
-/// True if the current frame should become a keyframe.
+/// What the tracker does about a keyframe after tracking a frame.
+enum class KeyFrameAction {
+  kNone,              ///< no keyframe wanted (or not yet)
+  kInsert,            ///< make the frame a keyframe (the mapper is idle)
+  kInterruptMapping,  ///< one is overdue but the mapper is busy: cut its bundle adjustment short
+};
+
+/// The keyframe decision (ORB-SLAM2's NeedNewKeyFrame, monocular). A busy mapper is only
+/// interrupted when a keyframe is due by max_frames, not merely allowed by min_frames: the
+/// local bundle adjustment of the keyframe before must get the time to run.
+KeyFrameAction DecideKeyFrame(const KeyFrameDecisionInput& in, const KeyFrameDecisionOptions& o);
+
+/// True if the current frame should become a keyframe (DecideKeyFrame() == kInsert).
 bool ShouldInsertKeyFrame(const KeyFrameDecisionInput& in, const KeyFrameDecisionOptions& o);
 
 /// The min_observations to use for a map of `num_keyframes` keyframes.

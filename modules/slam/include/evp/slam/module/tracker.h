@@ -95,8 +95,12 @@ class Tracker {
   void Start(const Frame& frame, KeyFrameId keyframe);
   /// Tracks `frame` (features set): fills its pose, points and reference keyframe.
   TrackOutcome Track(Frame* frame);
+  /// The keyframe decision for `frame` (just tracked OK): insert, interrupt a busy mapper, none.
+  KeyFrameAction DecideKeyFrame(const Frame& frame, bool mapping_idle) const;
   /// True if `frame` (just tracked OK) should become a keyframe.
-  bool NeedKeyFrame(const Frame& frame, bool mapping_idle) const;
+  bool NeedKeyFrame(const Frame& frame, bool mapping_idle) const {
+    return DecideKeyFrame(frame, mapping_idle) == KeyFrameAction::kInsert;
+  }
   /// Builds a keyframe from `frame`, adds it with its observations to the map (caller holds the
   /// lock), makes it the reference. Returns its id.
   KeyFrameId InsertKeyFrame(Frame* frame);
