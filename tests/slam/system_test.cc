@@ -133,6 +133,22 @@ TEST_F(SystemTest, AsyncMappingTracksToo) {
               cpu_ms[cpu_ms.size() * 95 / 100], ms.size(), load[0]);
 }
 
+// 500 features (the benchmark's scaling run): the initial match uses only finest-level
+// keypoints, so 2 x 500 at initialisation gave too few matches (< init.min_matches) on the
+// rendered long flight and the map never started. The initialisation extractor now has at least
+// init_min_features.
+TEST_F(SystemTest, FiveHundredFeaturesInitialiseAndTrack) {
+  SlamOptions o = flight_->Options();
+  o.orb.num_features = 500;
+  Slam slam(o);
+  const RunResult r = RunFlight(&slam, *flight_, true);
+  ASSERT_GE(r.init_frame, 0) << "never initialised";
+  EXPECT_LE(r.init_frame, 20);
+  EXPECT_GE(r.tracked_after_init, 0.95 * r.frames_after_init);
+  const auto ate = test::AteSim3(r.est, r.truth);
+  EXPECT_LT(ate.rmse_m, 0.03 * test::PathLength(r.truth));
+}
+
 TEST_F(SystemTest, SyncModeIsDeterministic) {
   Slam a(flight_->Options()), b(flight_->Options());
   const RunResult ra = RunFlight(&a, *flight_, false), rb = RunFlight(&b, *flight_, false);

@@ -2,6 +2,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -47,8 +48,9 @@ void Slam::Build(const SlamOptions& options) {
   camera_ = MakeCamera(options.camera);
   extractor_ = std::make_unique<OrbExtractor>(options.orb);
   OrbOptions init_orb = options.orb;
-  init_orb.num_features =
-      options.init_num_features > 0 ? options.init_num_features : 2 * options.orb.num_features;
+  init_orb.num_features = options.init_num_features > 0
+                              ? options.init_num_features
+                              : std::max(2 * options.orb.num_features, options.init_min_features);
   init_extractor_ = std::make_unique<OrbExtractor>(init_orb);
   // The map object lives as long as the Slam (readers on other threads lock its mutex).
   if (!map_) map_ = std::make_unique<Map>(options.covisibility_min_shared);

@@ -27,6 +27,7 @@ void SlamOptions::Check() const {
   camera.Check();
   orb.Check();
   EVP_CONFIG_CHECK(init_num_features >= 0, "init_num_features >= 0");
+  EVP_CONFIG_CHECK(init_min_features >= 0, "init_min_features >= 0");
   matcher.Check();
   init.Check();
   tracking.Check();

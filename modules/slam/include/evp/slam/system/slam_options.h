@@ -52,8 +52,14 @@ struct WorldOptions {
 struct SlamOptions {
   CameraOptions camera;
   OrbOptions orb;
-  /// ORB features of the initialisation frames; 0 = twice orb.num_features (as ORB-SLAM2).
+  /// ORB features of the initialisation frames; 0 = twice orb.num_features (as ORB-SLAM2), but
+  /// at least init_min_features.
   int init_num_features = 0;
+  /// Floor of the automatic init_num_features. The initial match uses only finest-level
+  /// keypoints (ORB-SLAM), about 22 % of them at 8 levels x 1.2, and needs init.min_matches (100):
+  /// with 500 features (1000 at init) the rendered long flight gave 60-90 matches per pair and
+  /// never initialised; with 2000, 120-160.
+  int init_min_features = 2000;
   MatcherOptions matcher;
   InitializerOptions init;
   TrackingOptions tracking;
@@ -69,7 +75,8 @@ struct SlamOptions {
   void Fields(V& v) {
     v("camera", camera, "");
     v("orb", orb, "");
-    v("init_num_features", init_num_features, "features, 0 = 2 * orb.num_features");
+    v("init_num_features", init_num_features, "features, 0 = max(2 * orb.num_features, init_min_features)");
+    v("init_min_features", init_min_features, "features");
     v("matcher", matcher, "");
     v("init", init, "");
     v("tracking", tracking, "");
