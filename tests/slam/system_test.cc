@@ -67,7 +67,8 @@ TEST_F(SystemTest, SyncInitializesAndTracksUpToScaleWithoutTelemetry) {
   ASSERT_GE(r.est.size(), 20u);
   const auto ate = test::AteSim3(r.est, r.truth);
   const double length = test::PathLength(r.truth);
-  EXPECT_LT(ate.rmse_m, 0.02 * length) << "ATE " << ate.rmse_m << " m over " << length << " m";
+  // Goal (issue 3): < 1 % of the distance flown. Measured 0.021 m over 10.1 m (0.21 %).
+  EXPECT_LT(ate.rmse_m, 0.01 * length) << "ATE " << ate.rmse_m << " m over " << length << " m";
   const auto snap = slam.Snapshot();
   EXPECT_GE(snap->keyframes.size(), 3u);
   EXPECT_GT(snap->points.size(), 100u);
@@ -146,7 +147,7 @@ TEST_F(SystemTest, FiveHundredFeaturesInitialiseAndTrack) {
   EXPECT_LE(r.init_frame, 20);
   EXPECT_GE(r.tracked_after_init, 0.95 * r.frames_after_init);
   const auto ate = test::AteSim3(r.est, r.truth);
-  EXPECT_LT(ate.rmse_m, 0.03 * test::PathLength(r.truth));
+  EXPECT_LT(ate.rmse_m, 0.01 * test::PathLength(r.truth));  // measured 0.031 m over 10.1 m
 }
 
 TEST_F(SystemTest, SyncModeIsDeterministic) {
