@@ -18,7 +18,7 @@ endif()
 # evp-slam-run's tests.
 add_subdirectory(apps)
 # The vocabulary and place-recognition tests render their images too.
-foreach(t slam_vocabulary)
+foreach(t slam_vocabulary slam_relocalization slam_loop_closing)
   if(TARGET ${t})
     target_link_libraries(${t} PRIVATE evp_render)
   endif()

@@ -206,6 +206,22 @@ std::string StatsToJson(const RunStats& s) {
     first = false;
   }
   o << "}";
+  o << ",\n  \"relocalizations\": " << s.relocalizations
+    << ",\n  \"relocalizations_bow\": " << s.relocalizations_bow
+    << ",\n  \"loop_keyframes\": " << s.loop_keyframes
+    << ",\n  \"loop_keyframe_ms_mean\": " << s.loop_keyframe_ms_mean
+    << ",\n  \"loop_detected\": " << s.loop_detected
+    << ",\n  \"loop_closures\": " << s.loop_closures
+    << ",\n  \"loop_rejected\": " << s.loop_rejected;
+  if (!s.loop_ms.empty()) {
+    double sum = 0;
+    for (double v : s.loop_ms) sum += v;
+    o << ",\n  \"loop_ms_median\": " << Percentile(s.loop_ms, 0.5)
+      << ",\n  \"loop_ms_mean\": " << sum / s.loop_ms.size()
+      << ",\n  \"loop_ms_max\": " << *std::max_element(s.loop_ms.begin(), s.loop_ms.end());
+  } else {
+    o << ",\n  \"loop_ms_median\": null,\n  \"loop_ms_mean\": null,\n  \"loop_ms_max\": null";
+  }
   o << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"cpu_s\": " << s.cpu_s
     << ",\n  \"peak_rss_mb\": " << s.peak_rss_mb << ",\n  \"threading\": \"" << s.threading
     << "\",\n  \"format\": \"" << s.format << "\",\n  \"world_frame\": \"" << s.world_frame
@@ -398,6 +414,17 @@ RunStats RunSlam(const RunnerArgs& args) {
           1e-3 * static_cast<double>(us) / static_cast<double>(stats.mapping_counter_keyframes);
     }
   }
+  stats.relocalizations = slam.counters().Get("tracking.relocalizations");
+  stats.relocalizations_bow = slam.counters().Get("tracking.relocalizations.bow");
+  stats.loop_keyframes = slam.counters().Get("loop.keyframes");
+  stats.loop_detected = slam.counters().Get("loop.detected");
+  stats.loop_closures = slam.counters().Get("loop.closures");
+  stats.loop_rejected = slam.counters().Get("loop.rejected");
+  stats.loop_ms = slam.LoopDurationsMs();
+  if (stats.loop_keyframes > 0) {
+    stats.loop_keyframe_ms_mean =
+        1e-3 * static_cast<double>(slam.counters().Get("loop.us.total")) / stats.loop_keyframes;
+  }
   stats.rejected = rejected;
   if (args.log_frames) {
     for (const auto& [name, n] : slam.counters().Snapshot()) {
@@ -425,14 +452,17 @@ RunStats RunSlam(const RunnerArgs& args) {
   std::snprintf(line, sizeof(line),
                 "evp-slam-run: %lld frames, %lld tracked (%.1f%%), init at frame %lld, %d keyframes, "
                 "%d map points, %d resets, %lld rejected, track ms median %.1f mean %.1f p95 %.1f, "
-                "mapping ms/keyframe median %.1f (%d timed), %.1f s wall, %.1f s CPU, "
+                "mapping ms/keyframe median %.1f (%d timed), %lld loops closed, "
+                "%lld relocalisations, %.1f s wall, %.1f s CPU, "
                 "peak RSS %.0f MiB, %s, %zu poses written",
                 static_cast<long long>(stats.frames), static_cast<long long>(stats.frames_tracked),
                 stats.frames ? 100.0 * stats.frames_tracked / stats.frames : 0.0,
                 static_cast<long long>(stats.init_frame), stats.keyframes, stats.map_points,
                 stats.resets, static_cast<long long>(rejected), stats.track_ms_median,
                 stats.track_ms_mean, stats.track_ms_p95, stats.mapping_ms_median,
-                stats.mapping_keyframes_timed, stats.wall_s, stats.cpu_s, stats.peak_rss_mb,
+                stats.mapping_keyframes_timed, static_cast<long long>(stats.loop_closures),
+                static_cast<long long>(stats.relocalizations), stats.wall_s, stats.cpu_s,
+                stats.peak_rss_mb,
                 stats.world_frame.c_str(), traj.size());
   std::cout << line << std::endl;
   return stats;

@@ -66,6 +66,14 @@ struct RunStats {
   /// and by step ("total", "triangulation", "ba", ...).
   int64_t mapping_counter_keyframes = 0;
   std::map<std::string, double> mapping_counter_ms_mean;
+  /// Loop closing (any threading): keyframes examined, loops detected (consistent candidate),
+  /// closed (map corrected) and rejected (transform or optimisation failed), and the wall time
+  /// of each closed loop (the whole loop-closing step), ms; the mean detection time per keyframe.
+  int64_t loop_keyframes = 0, loop_detected = 0, loop_closures = 0, loop_rejected = 0;
+  std::vector<double> loop_ms;
+  double loop_keyframe_ms_mean = 0;
+  int64_t relocalizations = 0;      ///< relocalisations (all candidate sources)
+  int64_t relocalizations_bow = 0;  ///< of which from the keyframe database
   int64_t rejected = 0;      ///< images the source skipped or the system rejected
   double wall_s = 0;
   double cpu_s = 0;          ///< user + system CPU time of the process (all threads)

@@ -311,6 +311,25 @@ void SlamNode::TrackLoop(const StopToken& stop) {
       status_.Event(evp::node_status_t::LEVEL_WARN,
                     "tracking fell behind: " + std::to_string(dropped) + " images dropped so far");
     }
+    // Loop closing and relocalisation figures of the SLAM, mirrored into STATUS.
+    auto mirror = [&](const char* status_name, int64_t value) {
+      const int64_t shown = status_.counters().Get(status_name);
+      if (value != shown) status_.counters().Add(status_name, value - shown);
+    };
+    const Counters& sc = slam_->counters();
+    mirror("loop_closures", sc.Get("loop.closures"));
+    mirror("loop_detected", sc.Get("loop.detected"));
+    mirror("loop_rejected", sc.Get("loop.rejected"));
+    mirror("relocalizations", sc.Get("tracking.relocalizations"));
+    mirror("relocalizations_bow", sc.Get("tracking.relocalizations.bow"));
+    {
+      const std::vector<double> loop_ms = slam_->LoopDurationsMs();
+      if (!loop_ms.empty()) {
+        mirror("loop_ms_last", static_cast<int64_t>(loop_ms.back() + 0.5));
+        mirror("loop_ms_max",
+               static_cast<int64_t>(*std::max_element(loop_ms.begin(), loop_ms.end()) + 0.5));
+      }
+    }
     const int64_t now = MonotonicUs();
     if (now - last_map_us_ >= SecondsToUs(options_.map_period_s)) {
       last_map_us_ = now;

@@ -7,6 +7,7 @@
 
 #include <Eigen/SVD>
 
+#include "evp/slam/match/bow_matcher.h"
 #include "evp/slam/match/brute_force_matcher.h"
 #include "evp/slam/match/projection_matcher.h"
 
@@ -190,12 +191,24 @@ bool Tracker::TrackReferenceKeyFrame(Frame* frame) {
 }
 
 bool Tracker::Relocalize(Frame* frame) {
-  // Candidates: the reference keyframe's best covisibles, then the most recent keyframes.
-  std::vector<KeyFrameId> candidates;
+  // Candidates: the reference keyframe's best covisibles, then the most recent keyframes
+  // (matched by brute force), then the keyframe database's over the whole map (matched by BoW).
+  struct Candidate {
+    KeyFrameId id;
+    bool bow;
+  };
+  std::vector<Candidate> candidates;
+  auto known = [&](KeyFrameId id) {
+    for (const auto& c : candidates) {
+      if (c.id == id) return true;
+    }
+    return false;
+  };
+  int local_count = 0;
   auto add = [&](KeyFrameId id) {
-    if ((int)candidates.size() < options_.relocalization_candidates && map_->HasKeyFrame(id) &&
-        std::find(candidates.begin(), candidates.end(), id) == candidates.end()) {
-      candidates.push_back(id);
+    if (local_count < options_.relocalization_candidates && map_->HasKeyFrame(id) && !known(id)) {
+      candidates.push_back({id, false});
+      ++local_count;
     }
   };
   add(reference_);
@@ -204,13 +217,27 @@ bool Tracker::Relocalize(Frame* frame) {
   for (auto it = ids.rbegin(); it != ids.rend(); ++it) add(*it);
 
   const auto& f = *frame->features;
-  for (KeyFrameId cand : candidates) {
-    const KeyFrame* kf = map_->keyframe(cand);
+  BowVector bow;
+  FeatureVector bow_features;
+  if (vocabulary_ && database_) {
+    vocabulary_->Transform(f.descriptors(), &bow, &bow_features, place_.direct_index_level);
+    for (KeyFrameId id : database_->RelocalizationCandidates(bow, *map_, place_.query)) {
+      if (!known(id) && database_->Get(id)) candidates.push_back({id, true});
+    }
+  }
+  for (const Candidate& cand : candidates) {
+    const KeyFrame* kf = map_->keyframe(cand.id);
     std::vector<bool> mask(kf->points.size());
     for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = map_->HasPoint(kf->points[i]);
     std::vector<int> matches;
-    if (MatchBruteForce(matcher_, kf->features->view(), mask, f.view(), &matches) <
-        options_.relocalization_min_matches) {
+    if (cand.bow) {
+      if (SearchByBoW(matcher_, place_.bow_ratio, place_.bow_check_orientation,
+                      kf->features->view(), database_->Get(cand.id)->features, mask, f.view(),
+                      bow_features, &matches) < place_.relocalization_min_matches) {
+        continue;
+      }
+    } else if (MatchBruteForce(matcher_, kf->features->view(), mask, f.view(), &matches) <
+               options_.relocalization_min_matches) {
       continue;
     }
     std::vector<Eigen::Vector3d> pw;
@@ -236,14 +263,15 @@ bool Tracker::Relocalize(Frame* frame) {
     frame->cam_from_world = Orthonormalized(pnp->cam_from_world);
     int inliers = OptimizeFramePose(frame, true);
     if (inliers < options_.min_pose_inliers) continue;
-    reference_ = cand;
-    frame->reference_keyframe = cand;
+    reference_ = cand.id;
+    frame->reference_keyframe = cand.id;
     // The local map search with a wide radius decides (TrackLocalMap's threshold).
     if (inliers < options_.relocalization_min_inliers) {
       inliers = TrackLocalMap(frame, options_.relocalized_radius_multiplier);
     }
     if (inliers >= options_.relocalization_min_inliers) {
       last_method_ = "relocalization";
+      last_relocalization_source_ = cand.bow ? "bow" : "local";
       return true;
     }
   }
@@ -409,6 +437,14 @@ void Tracker::ApplySimilarity(double s, const Eigen::Isometry3d& new_from_old) {
   };
   if (last_.cam_from_world) move(&*last_.cam_from_world);
   if (velocity_) velocity_->translation() *= s;
+}
+
+void Tracker::ApplyKeyFrameCorrection(KeyFrameId kf, const Eigen::Isometry3d& old_cam_from_world,
+                                      const Eigen::Isometry3d& new_cam_from_world) {
+  if (!last_.cam_from_world || last_.reference_keyframe != kf) return;
+  // cam_from_world' = cam_from_ref * ref'_from_world, cam_from_ref unchanged.
+  last_.cam_from_world = Orthonormalized(*last_.cam_from_world * old_cam_from_world.inverse() *
+                                         new_cam_from_world);
 }
 
 }  // namespace evp::slam

@@ -8,6 +8,7 @@
 #include <ctime>
 
 #include "evp/common/log.h"
+#include "evp/slam/place/vocabulary_io.h"
 
 namespace evp::slam {
 namespace {
@@ -47,6 +48,14 @@ void Slam::Build(const SlamOptions& options) {
   options_ = options;
   camera_ = MakeCamera(options.camera);
   extractor_ = std::make_unique<OrbExtractor>(options.orb);
+  if (!options.place.enabled) {
+    vocabulary_.reset();
+    vocabulary_path_.clear();
+  } else if (!vocabulary_ || vocabulary_path_ != options.place.vocabulary) {
+    // Throws VocabularyError (a ConfigError) naming the file and the defect.
+    vocabulary_ = std::make_shared<const Vocabulary>(LoadVocabulary(options.place.vocabulary));
+    vocabulary_path_ = options.place.vocabulary;
+  }
   OrbOptions init_orb = options.orb;
   init_orb.num_features = options.init_num_features > 0
                               ? options.init_num_features
@@ -59,12 +68,21 @@ void Slam::Build(const SlamOptions& options) {
   map_->set_covisibility_min_shared(options.covisibility_min_shared);
   records_.clear();
   pending_.clear();
+  pending_corrections_.clear();
+  database_.Clear();
   last_state_ = TrackingState::kInitializing;
   last_world_from_camera_.reset();
   metric_ = false;
   initializer_ = std::make_unique<Initializer>(options.init, options.matcher);
   tracker_ = std::make_unique<Tracker>(options.tracking, options.matcher, map_.get());
+  ConnectTracker();
   mapper_ = std::make_unique<LocalMapper>(options.mapping, options.matcher, map_.get());
+  loop_closer_.reset();
+  if (vocabulary_ && options.loop.enabled) {
+    loop_closer_ = std::make_unique<LoopCloser>(options.loop, options.place, options.matcher,
+                                                map_.get(), vocabulary_.get(), &database_,
+                                                &map_epoch_);
+  }
   // Telemetry may arrive from another thread at any time: the aligner object stays.
   if (!aligner_) {
     aligner_ = std::make_unique<WorldAligner>(options.world);
@@ -76,10 +94,30 @@ void Slam::Build(const SlamOptions& options) {
 }
 
 
+void Slam::ConnectTracker() {
+  tracker_->SetPlaceRecognition(vocabulary_.get(), vocabulary_ ? &database_ : nullptr,
+                                options_.place);
+}
+
+void Slam::AddToDatabaseLocked(KeyFrameId kf) {
+  const KeyFrame* k = map_->keyframe(kf);
+  if (!vocabulary_ || !k) return;
+  BowVector bow;
+  FeatureVector features;
+  vocabulary_->Transform(k->features->descriptors(), &bow, &features,
+                         options_.place.direct_index_level);
+  database_.Add(kf, std::move(bow), std::move(features));
+}
+
 void Slam::StartMapper() {
   queue_ = std::make_unique<BoundedQueue<KeyFrameId>>(options_.keyframe_queue_capacity,
                                                       OverflowPolicy::kBlock);
   mapper_thread_ = std::thread([this] { MapperLoop(); });
+  if (loop_closer_) {
+    loop_queue_ = std::make_unique<BoundedQueue<KeyFrameId>>(options_.loop_queue_capacity,
+                                                             OverflowPolicy::kDropOldest);
+    loop_thread_ = std::thread([this] { LoopCloserLoop(); });
+  }
 }
 
 void Slam::StopMapper() {
@@ -89,6 +127,52 @@ void Slam::StopMapper() {
   if (mapper_thread_.joinable()) mapper_thread_.join();
   queue_.reset();
   abort_ba_ = false;
+  if (loop_queue_) {
+    loop_queue_->Close();
+    if (loop_thread_.joinable()) loop_thread_.join();
+    loop_queue_.reset();
+  }
+}
+
+void Slam::LoopCloserLoop() {
+  while (auto kf = loop_queue_->Pop()) {
+    loop_busy_ = true;
+    CloseLoops(*kf);
+    {
+      std::lock_guard<std::mutex> lock(idle_mutex_);
+      loop_busy_ = false;
+    }
+    idle_cv_.notify_all();
+  }
+  std::lock_guard<std::mutex> lock(idle_mutex_);
+  loop_busy_ = false;
+  idle_cv_.notify_all();
+}
+
+double Slam::CloseLoops(KeyFrameId kf) {
+  if (!loop_closer_) return 0;
+  // The corrections reach the tracker (pending, map mutex) under the same lock as the map's.
+  LoopResult r = loop_closer_->Process(kf, &pending_corrections_);
+  const auto us = [](double ms) { return static_cast<int64_t>(ms * 1000.0 + 0.5); };
+  counters_.Add("loop.keyframes");
+  counters_.Add("loop.us.total", us(r.duration_ms));
+  if (r.candidates) counters_.Add("loop.candidates");
+  if (r.detected) counters_.Add("loop.detected");
+  if (r.accepted) {
+    counters_.Add("loop.closures");
+    counters_.Add("loop.fused_points", r.fused);
+    std::lock_guard<std::mutex> lock(loop_stats_mutex_);
+    loop_ms_.push_back(r.duration_ms);
+  } else if (r.detected) {
+    counters_.Add("loop.rejected");
+    counters_.Add("loop.rejected." + (r.rejected.empty() ? std::string("transform") : r.rejected));
+  }
+  return r.duration_ms;
+}
+
+std::vector<double> Slam::LoopDurationsMs() const {
+  std::lock_guard<std::mutex> lock(loop_stats_mutex_);
+  return loop_ms_;
 }
 
 void Slam::MapperLoop() {
@@ -98,6 +182,7 @@ void Slam::MapperLoop() {
     const MappingStats stats = mapper_->Process(*kf, &abort_ba_, &map_epoch_);
     AfterKeyFrame(*kf);
     CountMapping(stats);
+    if (loop_queue_) loop_queue_->Push(*kf);
     {
       std::lock_guard<std::mutex> lock(idle_mutex_);
       mapper_busy_ = false;
@@ -126,11 +211,16 @@ void Slam::CountMapping(const MappingStats& stats) {
 void Slam::WaitForMapping() {
   if (!queue_) return;
   std::unique_lock<std::mutex> lock(idle_mutex_);
-  idle_cv_.wait(lock, [&] { return queue_->size() == 0 && !mapper_busy_; });
+  idle_cv_.wait(lock, [&] {
+    return queue_->size() == 0 && !mapper_busy_ &&
+           (!loop_queue_ || (loop_queue_->size() == 0 && !loop_busy_));
+  });
 }
 
 void Slam::AfterKeyFrame(KeyFrameId kf) {
   std::lock_guard<std::mutex> lock(map_->mutex());
+  // Keyframes the mapping step culled leave the place-recognition database.
+  counters_.Add("place.erased_keyframes", database_.EraseMissing(*map_));
   if (auto sim = aligner_->CorrectDrift(map_.get(), kf)) {
     ++map_epoch_;
     pending_.push_back(*sim);
@@ -141,6 +231,10 @@ void Slam::AfterKeyFrame(KeyFrameId kf) {
 void Slam::ApplyPendingLocked() {
   for (const auto& sim : pending_) ApplySimilarityLocked(sim);
   pending_.clear();
+  for (const auto& c : pending_corrections_) {
+    tracker_->ApplyKeyFrameCorrection(c.kf, c.old_cam_from_world, c.new_cam_from_world);
+  }
+  pending_corrections_.clear();
 }
 
 void Slam::ApplySimilarityLocked(const MapSimilarity& sim) {
@@ -258,6 +352,8 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
         if (outcome == TrackOutcome::kRelocalized) {
           ++reset_counter_;
           counters_.Add("tracking.relocalizations");
+          counters_.Add(std::string("tracking.relocalizations.") +
+                        tracker_->last_relocalization_source());
         }
         r.tracked_features = tracker_->last_inliers();
         r.method = tracker_->last_method();
@@ -265,6 +361,7 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
         const KeyFrameAction action = tracker_->DecideKeyFrame(frame, idle);
         if (action == KeyFrameAction::kInsert) {
           new_kf = tracker_->InsertKeyFrame(&frame);
+          AddToDatabaseLocked(new_kf);
         } else if (action == KeyFrameAction::kInterruptMapping) {
           abort_ba_ = true;  // ORB-SLAM: interrupt the BA so that the mapper gets ready
         }
@@ -300,6 +397,7 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
       CountMapping(mapper_->Process(new_kf, nullptr, &map_epoch_));
       AfterKeyFrame(new_kf);
       r.timings.mapping_ms = MsSince(t2);
+      r.timings.loop_ms = CloseLoops(new_kf);
     }
   }
   {
@@ -384,6 +482,8 @@ bool Slam::CreateInitialMap(const InitialTwoView& init, Frame* current) {
   current->reference_keyframe = id2;
   tracker_->Start(*current, id2);
   records_.push_back({map_->keyframe(id1)->utime_us, id1, Eigen::Isometry3d::Identity()});
+  AddToDatabaseLocked(id1);
+  AddToDatabaseLocked(id2);
   counters_.Add("init.maps");
   return true;
 }
@@ -398,12 +498,16 @@ void Slam::ResetLocked() {
   map_->Clear();
   records_.clear();
   pending_.clear();
+  pending_corrections_.clear();
+  database_.Clear();
+  if (loop_closer_) loop_closer_->Reset();
   ++map_epoch_;
   initializer_->Reset();
   mapper_->Reset();
   aligner_->Reset();
   metric_ = false;
   tracker_ = std::make_unique<Tracker>(options_.tracking, options_.matcher, map_.get());
+  ConnectTracker();
   initialized_ = false;
   lost_frames_ = 0;
   ++reset_counter_;

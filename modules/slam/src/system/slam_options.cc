@@ -33,6 +33,10 @@ void SlamOptions::Check() const {
   tracking.Check();
   mapping.Check();
   world.Check();
+  place.Check();
+  loop.Check();
+  EVP_CONFIG_CHECK(!loop.enabled || place.enabled, "loop.enabled needs place.enabled (the vocabulary)");
+  EVP_CONFIG_CHECK(loop_queue_capacity >= 1, "loop_queue_capacity >= 1");
   EVP_CONFIG_CHECK(threading == "sync" || threading == "async",
                    "threading must be sync or async, not '" + threading + "'");
   EVP_CONFIG_CHECK(keyframe_queue_capacity >= 1, "keyframe_queue_capacity >= 1");

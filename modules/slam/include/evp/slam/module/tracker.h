@@ -16,6 +16,9 @@
 #include "evp/slam/match/matcher_options.h"
 #include "evp/slam/module/keyframe_decision.h"
 #include "evp/slam/optimize/pose_optimizer.h"
+#include "evp/slam/place/keyframe_database.h"
+#include "evp/slam/place/place_options.h"
+#include "evp/slam/place/vocabulary.h"
 #include "evp/slam/solve/pnp.h"
 
 namespace evp::slam {
@@ -106,12 +109,29 @@ class Tracker {
   KeyFrameId InsertKeyFrame(Frame* frame);
   /// The map was moved by a similarity (scale s, new_from_old): moves the tracker's state along.
   void ApplySimilarity(double scale, const Eigen::Isometry3d& new_from_old);
+  /// Keyframe `kf` moved from `old_cam_from_world` to `new_cam_from_world` (a loop correction):
+  /// if it is the last frame's reference, the last frame moves with it (ORB-SLAM2 re-expresses
+  /// the last frame relative to its reference keyframe at each frame).
+  void ApplyKeyFrameCorrection(KeyFrameId kf, const Eigen::Isometry3d& old_cam_from_world,
+                               const Eigen::Isometry3d& new_cam_from_world);
+  /// Adds bag-of-words relocalisation over the whole map (ORB-SLAM2 Tracking::Relocalization)
+  /// to the local candidates. The pointers must outlive the tracker and are read under the
+  /// map's mutex (as Track() is called); null disables it.
+  void SetPlaceRecognition(const Vocabulary* vocabulary, const KeyFrameDatabase* database,
+                           const PlaceOptions& options) {
+    vocabulary_ = vocabulary;
+    database_ = database;
+    place_ = options;
+  }
 
   bool lost() const { return lost_; }
   KeyFrameId reference_keyframe() const { return reference_; }
   int last_inliers() const { return last_inliers_; }
   /// Which step produced the last pose: "motion", "reference", "relocalization", "none".
   const char* last_method() const { return last_method_; }
+  /// Which candidates the last successful relocalisation came from: "local" (reference,
+  /// covisible and recent keyframes) or "bow" (the keyframe database).
+  const char* last_relocalization_source() const { return last_relocalization_source_; }
 
  private:
   bool TrackWithMotionModel(Frame* frame);
@@ -136,6 +156,10 @@ class Tracker {
   bool lost_ = false;
   int last_inliers_ = 0;
   const char* last_method_ = "none";
+  const char* last_relocalization_source_ = "none";
+  const Vocabulary* vocabulary_ = nullptr;
+  const KeyFrameDatabase* database_ = nullptr;
+  PlaceOptions place_;
 };
 
 }  // namespace evp::slam

@@ -34,6 +34,8 @@
 #include "evp/slam/module/initializer.h"
 #include "evp/slam/module/local_mapper.h"
 #include "evp/slam/module/tracker.h"
+#include "evp/slam/place/keyframe_database.h"
+#include "evp/slam/place/vocabulary.h"
 #include "evp/slam/system/slam_options.h"
 #include "evp/slam/system/world_alignment.h"
 
@@ -51,6 +53,7 @@ struct TrackTimings {
   double extract_ms = 0;   ///< ORB extraction and undistortion
   double track_ms = 0;     ///< initialisation or tracking (pose), without extraction
   double mapping_ms = 0;   ///< local mapping run inline (sync mode), 0 otherwise
+  double loop_ms = 0;      ///< loop closing run inline (sync mode), 0 otherwise
   double total_ms = 0;     ///< the whole call
   /// CPU time of the calling thread for extraction + tracking (extract_ms + track_ms measure
   /// wall time, which a loaded machine inflates), ms.
@@ -147,8 +150,11 @@ class Slam {
   const Counters& counters() const { return counters_; }
   SlamOptions options() const;
   int reset_counter() const { return reset_counter_; }
-  /// Waits until the mapping thread has processed every queued keyframe (async; no-op in sync).
+  /// Waits until the mapping and loop-closing threads have processed every queued keyframe
+  /// (async; no-op in sync).
   void WaitForMapping();
+  /// Wall time of every loop closed so far (the whole loop-closing step), ms. Any thread.
+  std::vector<double> LoopDurationsMs() const;
 
  private:
   struct FrameRecord {
@@ -161,6 +167,9 @@ class Slam {
   void StartMapper();
   void StopMapper();
   void MapperLoop();
+  void LoopCloserLoop();
+  /// Runs loop closing on keyframe `kf` and counts it; returns its wall time, ms.
+  double CloseLoops(KeyFrameId kf);
   void ResetLocked();
   bool Validate(const cv::Mat& image, int64_t utime_us, std::string* why);
   FeaturesPtr Extract(const cv::Mat& gray, bool initializing);
@@ -170,6 +179,10 @@ class Slam {
   void CountMapping(const MappingStats& stats);
   void ApplySimilarityLocked(const MapSimilarity& sim);
   void ApplyPendingLocked();
+  /// Adds keyframe `kf` to the place-recognition database (caller holds the map lock).
+  void AddToDatabaseLocked(KeyFrameId kf);
+  /// Gives a new tracker the place recognition.
+  void ConnectTracker();
   WorldFrame world_frame() const {
     return metric_ ? WorldFrame::kWorldMetric : WorldFrame::kFirstCameraUpToScale;
   }
@@ -186,7 +199,13 @@ class Slam {
   std::unique_ptr<Initializer> initializer_;
   std::unique_ptr<Tracker> tracker_;
   std::unique_ptr<LocalMapper> mapper_;
+  std::unique_ptr<LoopCloser> loop_closer_;
   std::unique_ptr<WorldAligner> aligner_;
+  // Place recognition: the vocabulary (loaded at Build, kept while its path is unchanged) and the
+  // keyframe database (guarded by the map mutex, kept in step with the map).
+  std::shared_ptr<const Vocabulary> vocabulary_;
+  std::string vocabulary_path_;
+  KeyFrameDatabase database_;
   bool initialized_ = false;
   int64_t last_utime_us_ = INT64_MIN;
   int64_t frame_count_ = 0;
@@ -206,6 +225,14 @@ class Slam {
   std::atomic<bool> abort_ba_{false};
   std::atomic<int64_t> map_epoch_{0};
   std::vector<MapSimilarity> pending_;  // similarities the tracker has not applied; map mutex
+  std::vector<LoopResult::Correction> pending_corrections_;  // loop corrections, same; map mutex
+
+  // Async loop closing.
+  std::unique_ptr<BoundedQueue<KeyFrameId>> loop_queue_;
+  std::thread loop_thread_;
+  std::atomic<bool> loop_busy_{false};
+  mutable std::mutex loop_stats_mutex_;
+  std::vector<double> loop_ms_;  // guarded by loop_stats_mutex_
   std::mutex idle_mutex_;
   std::condition_variable idle_cv_;
 

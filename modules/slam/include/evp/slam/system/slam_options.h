@@ -6,10 +6,12 @@
 #include "evp/common/options.h"
 #include "evp/slam/camera/camera_options.h"
 #include "evp/slam/feature/orb_options.h"
+#include "evp/slam/loop/loop_closer.h"
 #include "evp/slam/match/matcher_options.h"
 #include "evp/slam/module/initializer.h"
 #include "evp/slam/module/local_mapper.h"
 #include "evp/slam/module/tracker.h"
+#include "evp/slam/place/place_options.h"
 
 namespace evp::slam {
 
@@ -65,8 +67,12 @@ struct SlamOptions {
   TrackingOptions tracking;
   MappingOptions mapping;
   WorldOptions world;
-  std::string threading = "sync";  ///< sync: mapping inline, deterministic; async: own thread
+  PlaceOptions place;
+  LoopOptions loop;
+  /// sync: mapping and loop closing inline, deterministic; async: each in its own thread
+  std::string threading = "sync";
   int keyframe_queue_capacity = 3;  ///< async: keyframes waiting for the mapper
+  int loop_queue_capacity = 5;      ///< async: keyframes waiting for loop closing (oldest dropped)
   int covisibility_min_shared = 15; ///< points two keyframes share for a covisibility edge
   int reset_if_lost_keyframes = 5;  ///< lost with at most this many keyframes: start over
   int reset_after_lost_frames = 30;  ///< lost (relocalisation failing) this many frames in a row: start over; 0 = never
@@ -82,8 +88,11 @@ struct SlamOptions {
     v("tracking", tracking, "");
     v("mapping", mapping, "");
     v("world", world, "");
+    v("place", place, "");
+    v("loop", loop, "");
     v("threading", threading, "sync | async");
     v("keyframe_queue_capacity", keyframe_queue_capacity, "keyframes");
+    v("loop_queue_capacity", loop_queue_capacity, "keyframes");
     v("covisibility_min_shared", covisibility_min_shared, "points");
     v("reset_if_lost_keyframes", reset_if_lost_keyframes, "keyframes");
     v("reset_after_lost_frames", reset_after_lost_frames, "frames, 0 = never");

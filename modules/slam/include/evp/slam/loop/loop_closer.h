@@ -1,0 +1,148 @@
+#pragma once
+/// Loop closing for one new keyframe (ORB-SLAM2's LoopClosing::Run body): detection with the
+/// keyframe database (covisibility minimum score, group consistency over consecutive
+/// keyframes), the relative transform, loop fusion, essential-graph optimisation and point
+/// correction.
+///
+/// The transform is SE(3) with the scale fixed to 1: with telemetry the map is metric (scale set
+/// at initialisation and kept by the height corrections of WorldAligner), so a loop has no scale
+/// to correct. It is found as the pose of the current keyframe in the loop keyframe's map
+/// (matches by BoW -> P3P RANSAC -> motion-only BA -> guided projection search of the loop
+/// keyframe's local map -> BA again), which is the SE(3) form of ORB-SLAM's Sim3Solver +
+/// SearchBySim3 + OptimizeSim3 and reuses their reprojection-error tests.
+///
+/// Thread: the loop-closing thread (async) or the tracker's thread after local mapping (sync).
+/// Process() takes the map's mutex for the whole correction (ORB-SLAM stops local mapping).
+
+#include <Eigen/Geometry>
+
+#include <atomic>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "evp/common/options.h"
+#include "evp/slam/data/map.h"
+#include "evp/slam/match/matcher_options.h"
+#include "evp/slam/optimize/pose_graph.h"
+#include "evp/slam/optimize/pose_optimizer.h"
+#include "evp/slam/place/keyframe_database.h"
+#include "evp/slam/place/place_options.h"
+#include "evp/slam/place/vocabulary.h"
+#include "evp/slam/solve/pnp.h"
+
+namespace evp::slam {
+
+/// Options of loop closing (defaults: ORB-SLAM2's constants).
+struct LoopOptions {
+  bool enabled = false;               ///< needs place.enabled (the vocabulary)
+  int min_keyframes = 10;             ///< no detection before the map has this many keyframes
+  int min_keyframes_since_loop = 10;  ///< keyframe ids between two loops, at least
+  int consistency = 3;                ///< consecutive keyframes whose candidate groups agree
+  int min_keyframe_gap = 20;          ///< candidates at least this many keyframe ids older
+  int min_bow_matches = 20;           ///< matches by BoW to a candidate
+  int min_pnp_inliers = 20;           ///< inliers of the transform (RANSAC + BA)
+  int min_total_inliers = 40;         ///< inliers after the guided search of the loop's local map
+  float guided_radius_multiplier = 3.0f;  ///< guided search window, times the local-map radius
+  int strong_covisibility = 100;      ///< essential graph: covisibility edges of this weight and up
+  PnpOptions pnp;
+  PoseOptimizerOptions pose;
+  PoseGraphOptions pose_graph;
+
+  template <class V>
+  void Fields(V& v) {
+    v("enabled", enabled, "");
+    v("min_keyframes", min_keyframes, "keyframes");
+    v("min_keyframes_since_loop", min_keyframes_since_loop, "keyframes");
+    v("consistency", consistency, "keyframes");
+    v("min_keyframe_gap", min_keyframe_gap, "keyframes");
+    v("min_bow_matches", min_bow_matches, "matches");
+    v("min_pnp_inliers", min_pnp_inliers, "matches");
+    v("min_total_inliers", min_total_inliers, "matches");
+    v("guided_radius_multiplier", guided_radius_multiplier, "");
+    v("strong_covisibility", strong_covisibility, "points");
+    v("pnp", pnp, "");
+    v("pose", pose, "");
+    v("pose_graph", pose_graph, "");
+  }
+  void Check() const {
+    EVP_CONFIG_CHECK(min_keyframes >= 2, "loop.min_keyframes >= 2");
+    EVP_CONFIG_CHECK(min_keyframes_since_loop >= 0, "loop.min_keyframes_since_loop >= 0");
+    EVP_CONFIG_CHECK(consistency >= 0, "loop.consistency >= 0");
+    EVP_CONFIG_CHECK(min_keyframe_gap >= 1, "loop.min_keyframe_gap >= 1");
+    EVP_CONFIG_CHECK(min_bow_matches >= 4 && min_pnp_inliers >= 4 && min_total_inliers >= 4,
+                     "loop: match thresholds >= 4");
+    EVP_CONFIG_CHECK(guided_radius_multiplier >= 1, "loop.guided_radius_multiplier >= 1");
+    EVP_CONFIG_CHECK(strong_covisibility >= 1, "loop.strong_covisibility >= 1");
+    pnp.Check();
+    pose.Check();
+    pose_graph.Check();
+  }
+};
+
+/// What one loop-closing step did.
+struct LoopResult {
+  bool candidates = false;  ///< the database returned loop candidates
+  bool detected = false;    ///< a candidate group was consistent long enough
+  bool accepted = false;    ///< a loop was closed (map corrected)
+  std::string rejected;     ///< why a detected loop was not closed
+  KeyFrameId current, loop;
+  int inliers = 0;              ///< matches supporting the transform
+  int fused = 0;                ///< map points fused across the loop
+  double correction_m = 0;      ///< how far the current keyframe moved, m
+  double duration_ms = 0;       ///< the whole step, wall time
+  /// Every keyframe's pose before and after (for the tracker's last frame).
+  struct Correction {
+    KeyFrameId kf;
+    Eigen::Isometry3d old_cam_from_world, new_cam_from_world;
+  };
+  std::vector<Correction> corrections;
+};
+
+class LoopCloser {
+ public:
+  /// The pointers must outlive the closer; the database and the map are used under the map's
+  /// mutex. `map_epoch` (may be null) is incremented when the map is corrected, so that a
+  /// bundle adjustment computed across the change is dropped.
+  LoopCloser(const LoopOptions& options, const PlaceOptions& place, const MatcherOptions& matcher,
+             Map* map, const Vocabulary* vocabulary, const KeyFrameDatabase* database,
+             std::atomic<int64_t>* map_epoch)
+      : options_(options), place_(place), matcher_(matcher), map_(map), vocabulary_(vocabulary),
+        database_(database), map_epoch_(map_epoch) {}
+
+  /// Looks for a loop at keyframe `kf` (in the map and the database) and closes it. When a
+  /// loop is closed, its corrections are also appended to `corrections` (may be null) before
+  /// the map's mutex is released, so that the tracker sees the corrected map and the
+  /// correction of its last frame together.
+  LoopResult Process(KeyFrameId kf, std::vector<LoopResult::Correction>* corrections = nullptr);
+  /// Forgets the consistency groups and loop edges (after a map reset).
+  void Reset();
+
+ private:
+  struct Group {
+    std::set<KeyFrameId> keyframes;
+    int consistency = 0;
+  };
+  std::vector<KeyFrameId> Detect(KeyFrameId kf, LoopResult* result);
+  /// Pose of `kf` in the map of `candidate`; fills the keypoint -> loop point matches.
+  bool ComputeTransform(KeyFrameId kf, KeyFrameId candidate, Eigen::Isometry3d* cam_from_world,
+                        std::vector<MapPointId>* matches, std::vector<MapPointId>* loop_points,
+                        int* inliers);
+  void Correct(KeyFrameId kf, KeyFrameId loop, const Eigen::Isometry3d& corrected,
+               const std::vector<MapPointId>& matches, const std::vector<MapPointId>& loop_points,
+               LoopResult* result);
+  int FuseInto(KeyFrameId target, const std::vector<MapPointId>& points);
+
+  LoopOptions options_;
+  PlaceOptions place_;
+  MatcherOptions matcher_;
+  Map* map_;
+  const Vocabulary* vocabulary_;
+  const KeyFrameDatabase* database_;
+  std::atomic<int64_t>* map_epoch_;
+  std::vector<Group> groups_;
+  KeyFrameId last_loop_;
+  std::vector<std::pair<KeyFrameId, KeyFrameId>> loop_edges_;
+};
+
+}  // namespace evp::slam

@@ -1,0 +1,416 @@
+#include "evp/slam/loop/loop_closer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "evp/slam/match/bow_matcher.h"
+#include "evp/slam/match/projection_matcher.h"
+#include "evp/slam/module/tracker.h"
+
+namespace evp::slam {
+namespace {
+
+// Pose optimisation of keyframe features `kf` against the points `matches` (keypoint -> point);
+// outliers are dropped from `matches`. Returns the inliers.
+int OptimizeAgainst(const PoseOptimizerOptions& options, const Map& map, const KeyFrame& kf,
+                    Eigen::Isometry3d* cam_from_world, std::vector<MapPointId>* matches) {
+  const auto& f = *kf.features;
+  std::vector<PoseObservation> obs;
+  std::vector<int> index;
+  for (int i = 0; i < static_cast<int>(matches->size()); ++i) {
+    const MapPoint* mp = map.point((*matches)[i]);
+    if (!mp) {
+      (*matches)[i] = MapPointId();
+      continue;
+    }
+    const auto& kp = f.keypoint(i);
+    obs.push_back({mp->position_in_world, Eigen::Vector2d(kp.pt.x, kp.pt.y),
+                   f.scales().inv_sigma2[kp.octave]});
+    index.push_back(i);
+  }
+  const auto res = OptimizePose(options, f.intrinsics(), *cam_from_world, obs);
+  if (!res) return 0;
+  *cam_from_world = Orthonormalized(res->cam_from_world);
+  int inliers = 0;
+  for (std::size_t k = 0; k < index.size(); ++k) {
+    if (res->outliers[k]) {
+      (*matches)[index[k]] = MapPointId();
+    } else {
+      ++inliers;
+    }
+  }
+  return inliers;
+}
+
+}  // namespace
+
+void LoopCloser::Reset() {
+  groups_.clear();
+  last_loop_ = KeyFrameId();
+  loop_edges_.clear();
+}
+
+LoopResult LoopCloser::Process(KeyFrameId kf, std::vector<LoopResult::Correction>* corrections) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LoopResult result;
+  result.current = kf;
+  std::lock_guard<std::mutex> lock(map_->mutex());
+  for (KeyFrameId candidate : Detect(kf, &result)) {
+    Eigen::Isometry3d corrected;
+    std::vector<MapPointId> matches, loop_points;
+    int inliers = 0;
+    if (!ComputeTransform(kf, candidate, &corrected, &matches, &loop_points, &inliers)) continue;
+    result.loop = candidate;
+    result.inliers = inliers;
+    Correct(kf, candidate, corrected, matches, loop_points, &result);
+    if (corrections) {
+      corrections->insert(corrections->end(), result.corrections.begin(), result.corrections.end());
+    }
+    break;
+  }
+  if (result.detected && !result.accepted && result.rejected.empty()) {
+    result.rejected = "transform";
+  }
+  result.duration_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+std::vector<KeyFrameId> LoopCloser::Detect(KeyFrameId kf, LoopResult* result) {
+  const KeyFrame* k = map_->keyframe(kf);
+  const KeyFrameDatabase::Entry* entry = database_->Get(kf);
+  if (!k || !entry || map_->NumKeyFrames() < options_.min_keyframes) return {};
+  if (last_loop_.valid() && kf.value - last_loop_.value < options_.min_keyframes_since_loop) {
+    return {};
+  }
+  // The lowest score against the covisible keyframes: a loop candidate must do better.
+  double min_score = 1.0;
+  for (const auto& [other, weight] : k->covisibility) {
+    if (const auto* e = database_->Get(other)) min_score = std::min(min_score, ScoreL1(entry->bow, e->bow));
+  }
+  if (k->covisibility.empty()) {
+    groups_.clear();
+    return {};
+  }
+  std::vector<KeyFrameId> candidates;
+  for (KeyFrameId c : database_->LoopCandidates(kf, min_score, *map_, place_.query)) {
+    if (kf.value - c.value >= options_.min_keyframe_gap) candidates.push_back(c);
+  }
+  if (candidates.empty()) {
+    groups_.clear();
+    return {};
+  }
+  result->candidates = true;
+  // Group consistency (ORB-SLAM2 LoopClosing::DetectLoop): a candidate and its covisibles form a
+  // group; it is consistent with a group of the previous keyframe when they share a keyframe.
+  std::vector<Group> current;
+  std::vector<bool> extended(groups_.size(), false);
+  std::vector<KeyFrameId> enough;
+  for (KeyFrameId c : candidates) {
+    Group g;
+    g.keyframes.insert(c);
+    for (const auto& [other, weight] : map_->keyframe(c)->covisibility) g.keyframes.insert(other);
+    bool consistent_with_some = false, added = false;
+    for (std::size_t p = 0; p < groups_.size(); ++p) {
+      bool shares = false;
+      for (KeyFrameId id : g.keyframes) {
+        if (groups_[p].keyframes.count(id)) {
+          shares = true;
+          break;
+        }
+      }
+      if (!shares) continue;
+      consistent_with_some = true;
+      const int consistency = groups_[p].consistency + 1;
+      if (!extended[p]) {
+        current.push_back({g.keyframes, consistency});
+        extended[p] = true;
+      }
+      if (consistency >= options_.consistency && !added) {
+        enough.push_back(c);
+        added = true;
+      }
+    }
+    if (!consistent_with_some) {
+      current.push_back({g.keyframes, 0});
+      if (options_.consistency == 0) enough.push_back(c);
+    }
+  }
+  groups_ = std::move(current);
+  result->detected = !enough.empty();
+  return enough;
+}
+
+bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
+                                  Eigen::Isometry3d* cam_from_world,
+                                  std::vector<MapPointId>* matches,
+                                  std::vector<MapPointId>* loop_points, int* inliers) {
+  const KeyFrame* kf = map_->keyframe(kf_id);
+  const KeyFrame* cand = map_->keyframe(cand_id);
+  const auto* ek = database_->Get(kf_id);
+  const auto* ec = database_->Get(cand_id);
+  if (!kf || !cand || !ek || !ec) return false;
+  const auto& f = *kf->features;
+  // Candidate map points -> current keypoints, by BoW.
+  std::vector<bool> mask(cand->points.size());
+  for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = map_->HasPoint(cand->points[i]);
+  std::vector<int> bow;
+  if (SearchByBoW(matcher_, place_.bow_ratio, place_.bow_check_orientation, cand->features->view(),
+                  ec->features, mask, f.view(), ek->features, &bow) < options_.min_bow_matches) {
+    return false;
+  }
+  std::vector<Eigen::Vector3d> pw;
+  std::vector<Eigen::Vector2d> px;
+  std::vector<double> sigma;
+  std::vector<std::pair<int, MapPointId>> pairs;
+  for (std::size_t q = 0; q < bow.size(); ++q) {
+    if (bow[q] < 0) continue;
+    const auto& kp = f.keypoint(bow[q]);
+    pw.push_back(map_->point(cand->points[q])->position_in_world);
+    px.emplace_back(kp.pt.x, kp.pt.y);
+    sigma.push_back(f.scales().scale[kp.octave]);
+    pairs.emplace_back(bow[q], cand->points[q]);
+  }
+  PnpOptions pnp = options_.pnp;
+  pnp.min_inliers = std::min(pnp.min_inliers, options_.min_pnp_inliers);
+  const auto solved = SolvePnpRansac(pnp, f.intrinsics(), pw, px, sigma,
+                                     static_cast<uint32_t>(kf_id.value));
+  if (!solved) return false;
+  matches->assign(f.size(), MapPointId());
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    if (solved->inliers[k]) (*matches)[pairs[k].first] = pairs[k].second;
+  }
+  *cam_from_world = Orthonormalized(solved->cam_from_world);
+  if (OptimizeAgainst(options_.pose, *map_, *kf, cam_from_world, matches) <
+      options_.min_pnp_inliers) {
+    return false;
+  }
+  // Guided search: the points of the candidate and its covisibles, projected.
+  std::unordered_set<MapPointId> seen;
+  std::vector<bool> taken(f.size(), false);
+  for (int i = 0; i < f.size(); ++i) {
+    if ((*matches)[i].valid()) {
+      taken[i] = true;
+      seen.insert((*matches)[i]);
+    }
+  }
+  loop_points->clear();
+  std::vector<KeyFrameId> loop_kfs = {cand_id};
+  for (const auto& [other, weight] : cand->covisibility) loop_kfs.push_back(other);
+  const Eigen::Vector3d center = cam_from_world->inverse().translation();
+  std::vector<ProjectionQuery> queries;
+  std::vector<MapPointId> ids;
+  cv::Mat desc;
+  std::unordered_set<MapPointId> listed;
+  for (KeyFrameId id : loop_kfs) {
+    const KeyFrame* lk = map_->keyframe(id);
+    if (!lk) continue;
+    for (MapPointId mp_id : lk->points) {
+      if (!mp_id.valid() || !listed.insert(mp_id).second) continue;
+      const MapPoint* mp = map_->point(mp_id);
+      if (!mp || mp->descriptor.empty()) continue;
+      loop_points->push_back(mp_id);
+      if (seen.count(mp_id)) continue;
+      const Eigen::Vector3d pc = *cam_from_world * mp->position_in_world;
+      if (pc.z() <= 0) continue;
+      const Eigen::Vector2d uv = f.intrinsics().Project(pc);
+      if (!f.bounds().Contains(uv.x(), uv.y())) continue;
+      const Eigen::Vector3d ray = mp->position_in_world - center;
+      const double dist = ray.norm();
+      if (dist < 0.8 * mp->min_distance || dist > 1.2 * mp->max_distance) continue;
+      const double view_cos = ray.dot(mp->normal) / dist;
+      if (view_cos < 0.5) continue;
+      const int level = f.scales().PredictLevel(dist, mp->max_distance);
+      queries.push_back(MakeLocalMapQuery(matcher_, f.scales(), static_cast<float>(uv.x()),
+                                          static_cast<float>(uv.y()), level,
+                                          static_cast<float>(view_cos),
+                                          options_.guided_radius_multiplier));
+      ids.push_back(mp_id);
+      desc.push_back(mp->descriptor);
+    }
+  }
+  if (!queries.empty()) {
+    std::vector<int> found;
+    SearchByProjection(matcher_, queries, desc, f.view(), &taken, &found);
+    for (std::size_t q = 0; q < found.size(); ++q) {
+      if (found[q] >= 0) (*matches)[found[q]] = ids[q];
+    }
+  }
+  *inliers = OptimizeAgainst(options_.pose, *map_, *kf, cam_from_world, matches);
+  return *inliers >= options_.min_total_inliers;
+}
+
+int LoopCloser::FuseInto(KeyFrameId target_id, const std::vector<MapPointId>& points) {
+  const KeyFrame* kf = map_->keyframe(target_id);
+  if (!kf) return 0;
+  const auto& f = *kf->features;
+  const Eigen::Vector3d center = kf->CenterInWorld();
+  std::vector<ProjectionQuery> queries;
+  std::vector<MapPointId> ids;
+  cv::Mat desc;
+  for (MapPointId raw : points) {
+    const MapPointId id = map_->Resolve(raw);
+    const MapPoint* mp = map_->point(id);
+    if (!mp || mp->descriptor.empty() || mp->observations.count(target_id)) continue;
+    const Eigen::Vector3d pc = kf->cam_from_world * mp->position_in_world;
+    if (pc.z() <= 0) continue;
+    const Eigen::Vector2d uv = f.intrinsics().Project(pc);
+    if (!f.bounds().Contains(uv.x(), uv.y())) continue;
+    const double dist = (mp->position_in_world - center).norm();
+    if (dist < 0.8 * mp->min_distance || dist > 1.2 * mp->max_distance) continue;
+    const int level = f.scales().PredictLevel(dist, mp->max_distance);
+    queries.push_back(MakeFuseQuery(matcher_, f.scales(), static_cast<float>(uv.x()),
+                                    static_cast<float>(uv.y()), level));
+    ids.push_back(id);
+    desc.push_back(mp->descriptor);
+  }
+  if (queries.empty()) return 0;
+  std::vector<int> found;
+  SearchForFuse(matcher_, f.scales(), queries, desc, f.view(), &found);
+  int fused = 0;
+  for (std::size_t q = 0; q < found.size(); ++q) {
+    const int idx = found[q];
+    if (idx < 0) continue;
+    const MapPointId loop_mp = map_->Resolve(ids[q]);
+    const KeyFrame* target = map_->keyframe(target_id);
+    if (!loop_mp.valid() || !target || map_->point(loop_mp)->observations.count(target_id)) continue;
+    const MapPointId existing = target->points[idx];
+    if (map_->HasPoint(existing)) {
+      if (existing == loop_mp) continue;
+      map_->ReplaceMapPoint(existing, loop_mp);  // the loop side's point survives
+    } else {
+      map_->AddObservation(target_id, idx, loop_mp);
+    }
+    ++fused;
+  }
+  return fused;
+}
+
+void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isometry3d& corrected,
+                         const std::vector<MapPointId>& matches,
+                         const std::vector<MapPointId>& loop_points, LoopResult* result) {
+  // Poses before the loop (the measurements of the essential graph's old edges).
+  std::map<KeyFrameId, Eigen::Isometry3d> old_pose;
+  for (const auto& [id, k] : map_->keyframes()) old_pose[id] = k->cam_from_world;
+  const KeyFrame* kf = map_->keyframe(kf_id);
+  std::vector<KeyFrameId> connected = {kf_id};
+  for (const auto& [other, weight] : kf->covisibility) connected.push_back(other);
+  std::map<KeyFrameId, std::set<KeyFrameId>> previous_links;
+  for (KeyFrameId id : connected) {
+    for (const auto& [other, weight] : map_->keyframe(id)->covisibility) previous_links[id].insert(other);
+  }
+  // 1. Move the current keyframe, its covisibles and their points by the loop transform.
+  const Eigen::Isometry3d world_from_kf_old = old_pose[kf_id].inverse();
+  std::unordered_set<MapPointId> moved;
+  for (KeyFrameId id : connected) {
+    KeyFrame* k = map_->mutable_keyframe(id);
+    const Eigen::Isometry3d new_pose = Orthonormalized(old_pose[id] * world_from_kf_old * corrected);
+    const Eigen::Isometry3d new_from_old = new_pose.inverse() * old_pose[id];
+    for (MapPointId mp_id : k->points) {
+      MapPoint* mp = map_->mutable_point(mp_id);
+      if (!mp || !moved.insert(mp_id).second) continue;
+      mp->position_in_world = new_from_old * mp->position_in_world;
+    }
+    k->cam_from_world = new_pose;
+  }
+  for (MapPointId id : moved) {
+    if (map_->HasPoint(id)) map_->UpdateNormalAndDepth(id);
+  }
+  result->correction_m =
+      (map_->keyframe(kf_id)->CenterInWorld() - world_from_kf_old.translation()).norm();
+  // 2. Fuse: the current keyframe's matches, then the loop points into the connected keyframes.
+  int fused = 0;
+  for (int i = 0; i < static_cast<int>(matches.size()); ++i) {
+    const MapPointId loop_mp = map_->Resolve(matches[i]);
+    if (!map_->HasPoint(loop_mp)) continue;
+    const MapPointId existing = map_->keyframe(kf_id)->points[i];
+    if (map_->HasPoint(existing)) {
+      if (existing == loop_mp) continue;
+      map_->ReplaceMapPoint(existing, loop_mp);
+    } else if (!map_->point(loop_mp)->observations.count(kf_id)) {
+      map_->AddObservation(kf_id, i, loop_mp);
+    }
+    ++fused;
+  }
+  for (KeyFrameId id : connected) fused += FuseInto(id, loop_points);
+  result->fused = fused;
+  // 3. New links across the loop.
+  std::vector<std::pair<KeyFrameId, KeyFrameId>> loop_links;
+  const std::set<KeyFrameId> connected_set(connected.begin(), connected.end());
+  for (KeyFrameId id : connected) {
+    if (!map_->HasKeyFrame(id)) continue;
+    map_->UpdateConnections(id);
+    for (const auto& [other, weight] : map_->keyframe(id)->covisibility) {
+      if (previous_links[id].count(other) || connected_set.count(other)) continue;
+      if ((id != kf_id || other != loop_id) && weight < options_.strong_covisibility) continue;
+      loop_links.emplace_back(id, other);
+    }
+  }
+  // 4. Essential graph: spanning tree, strong covisibility, old loop edges (measured with the
+  // poses before the loop) and the new loop links (measured with the corrected poses).
+  std::vector<PoseGraphNode> nodes;
+  std::unordered_map<KeyFrameId, int> index;
+  for (KeyFrameId id : map_->KeyFrameIds()) {
+    index[id] = static_cast<int>(nodes.size());
+    nodes.push_back({id.value, map_->keyframe(id)->cam_from_world, id == loop_id});
+  }
+  std::vector<PoseGraphEdge> edges;
+  std::set<std::pair<int, int>> have;
+  auto add_edge = [&](KeyFrameId a, KeyFrameId b, bool corrected_measure) {
+    if (!index.count(a) || !index.count(b) || a == b) return;
+    const int i = index[a], j = index[b];
+    if (!have.insert({std::min(i, j), std::max(i, j)}).second) return;
+    const Eigen::Isometry3d pa = corrected_measure ? nodes[i].cam_from_world : old_pose[a];
+    const Eigen::Isometry3d pb = corrected_measure ? nodes[j].cam_from_world : old_pose[b];
+    edges.push_back({i, j, pa * pb.inverse(), 1.0});
+  };
+  for (const auto& [a, b] : loop_links) add_edge(a, b, true);
+  for (const auto& [id, k] : map_->keyframes()) {
+    if (k->parent.valid()) add_edge(id, k->parent, false);
+    for (const auto& [other, weight] : k->covisibility) {
+      if (weight >= options_.strong_covisibility) add_edge(id, other, false);
+    }
+  }
+  for (const auto& [a, b] : loop_edges_) add_edge(a, b, false);
+  add_edge(kf_id, loop_id, true);
+  const PoseGraphResult solved = OptimizePoseGraph(options_.pose_graph, nodes, edges);
+  if (!solved.success) {
+    result->rejected = "pose graph";
+    // The loop-side fusion stands; the moved keyframes stay where the transform put them.
+  } else {
+    // 5. Write back: poses, and every point moved with its reference keyframe.
+    std::unordered_map<KeyFrameId, Eigen::Isometry3d> new_from_before;
+    for (std::size_t n = 0; n < nodes.size(); ++n) {
+      const KeyFrameId id(nodes[n].id);
+      const Eigen::Isometry3d after = Orthonormalized(solved.nodes[n].cam_from_world);
+      new_from_before[id] = after.inverse() * nodes[n].cam_from_world;
+      map_->mutable_keyframe(id)->cam_from_world = after;
+    }
+    for (MapPointId id : map_->PointIds()) {
+      MapPoint* mp = map_->mutable_point(id);
+      KeyFrameId ref = mp->reference_keyframe;
+      if (!new_from_before.count(ref)) {
+        if (mp->observations.empty()) continue;
+        ref = mp->observations.begin()->first;
+      }
+      auto it = new_from_before.find(ref);
+      if (it == new_from_before.end()) continue;
+      mp->position_in_world = it->second * mp->position_in_world;
+      map_->UpdateNormalAndDepth(id);
+    }
+    result->accepted = true;
+  }
+  loop_edges_.emplace_back(kf_id, loop_id);
+  last_loop_ = kf_id;
+  groups_.clear();
+  if (map_epoch_) ++*map_epoch_;
+  for (const auto& [id, k] : map_->keyframes()) {
+    auto it = old_pose.find(id);
+    if (it != old_pose.end()) result->corrections.push_back({id, it->second, k->cam_from_world});
+  }
+}
+
+}  // namespace evp::slam
