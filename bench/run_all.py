@@ -3,6 +3,7 @@
 
   bench/run-all [--quick] [--build build] [--runs N] [--work DIR] [--out docs/BENCHMARKS.md]
                 [--figures docs/images/bench] [--only accuracy speed latency scaling camera]
+                [--scenarios NAME ...] [--loop-closing]
 
 Writes docs/BENCHMARKS.md (tables) and the figures in docs/images/bench/ (plus results.json,
 every figure measured). Sections:
@@ -216,12 +217,18 @@ class Suite:
         a = self.a
         rows = []
         sets = []
+        loop_cfg = ["--config", os.path.join(ROOT, "bench", "loop_closing.yaml")] if a.loop_closing else []
         for name, scenario, seed, what in SCENARIOS:
+            if a.scenarios and name not in a.scenarios:
+                continue
             ds = self.render(name, scenario, 300 if a.quick else None)
             if ds:
-                sets.append((name, ds, "se3", seed, what, ["--gt", os.path.join(ds, "groundtruth.txt")], []))
+                sets.append((name, ds, "se3", seed, what, ["--gt", os.path.join(ds, "groundtruth.txt")],
+                             loop_cfg))
         kitti = os.path.join(SHARED, "kitti07")
-        if os.path.exists(os.path.join(kitti, "poses.txt")):
+        if a.scenarios and "kitti07" not in a.scenarios:
+            pass
+        elif os.path.exists(os.path.join(kitti, "poses.txt")):
             sets.append(("kitti07", kitti, "sim3", None, "KITTI odometry 07, 160 real frames",
                          ["--gt", os.path.join(kitti, "poses.txt"), "--gt-format", "kitti",
                           "--gt-times", os.path.join(kitti, "times.txt")],
@@ -297,6 +304,18 @@ class Suite:
                 "async_mapping_steps_ms": {k: statistics.median(
                     r["stats"]["mapping_counter_ms_mean"].get(k, 0.0) for r in runs)
                     for k in runs[0]["stats"].get("mapping_counter_ms_mean", {})},
+                # Loop closing (library counters, evp-slam-run --stats): loops closed per run and
+                # the wall time of each closed loop; mean detection time per keyframe.
+                "loop_closures_median": statistics.median(
+                    r["stats"].get("loop_closures", 0) for r in runs),
+                "loop_ms_median": statistics.median(
+                    [r["stats"]["loop_ms_median"] for r in runs
+                     if r["stats"].get("loop_ms_median") is not None] or [float("nan")]),
+                "loop_ms_max": max(
+                    [r["stats"]["loop_ms_max"] for r in runs
+                     if r["stats"].get("loop_ms_max") is not None] or [float("nan")]),
+                "loop_keyframe_ms_mean": statistics.median(
+                    r["stats"].get("loop_keyframe_ms_mean", float("nan")) for r in runs),
                 "sync": None if not sync else {
                     "rmse_m": sync_ate["rmse_m"] if sync_ate else None,
                     "frames_tracked": sync["frames_tracked"], "frames": sync["frames"],
@@ -546,9 +565,24 @@ class Suite:
                 w("\nLocal mapping per keyframe by step (async runs, mean ms, library counters): " +
                   "; ".join(n + ": " + ", ".join(f"{k} {v:.1f}" for k, v in sorted(st.items()))
                             for n, st in steps) + ".")
+            w("\n### Loop closing (evp-slam-run, async runs)\n")
+            w("Loop closing runs in its own thread after local mapping of each keyframe: detection "
+              "(bag of words, group consistency) for every keyframe, and for a detected loop the "
+              "SE(3) transform, fusion and essential-graph optimisation with the map locked. "
+              "Loops closed per run (median), wall time of one closed loop in ms (median over the "
+              "runs of each run's median, and the largest), and the mean loop-closing step per "
+              "keyframe in ms (detection included).\n")
+            w("| dataset | loops closed (median per run) | loop ms median | loop ms max | "
+              "loop step ms / keyframe mean |")
+            w("|---|---|---|---|---|")
+            def fmt(v):
+                return "-" if v is None or v != v else f"{v:.1f}"
+            for x in acc:
+                w(f"| {x['name']} | {x.get('loop_closures_median', 0):g} | "
+                  f"{fmt(x.get('loop_ms_median'))} | {fmt(x.get('loop_ms_max'))} | "
+                  f"{fmt(x.get('loop_keyframe_ms_mean'))} |")
             w("\nGoals (issue 3): median tracking at most 12 ms at 640x380 with 1000 features with "
-              "local mapping running; at most 20 ms on the KITTI frames (ORB-SLAM2: about 21 ms). "
-              "Loop-closing time: EVP has no loop closing yet, so there is nothing to time.\n")
+              "local mapping running; at most 20 ms on the KITTI frames (ORB-SLAM2: about 21 ms).\n")
         lat = r.get("latency")
         if lat and "listener" in lat:
             L = lat["listener"]
@@ -730,6 +764,12 @@ def main():
     ap.add_argument("--figures", default=os.path.join(ROOT, "docs", "images", "bench"))
     ap.add_argument("--only", nargs="*", choices=SECTIONS,
                     help="run only these sections, keep the others from the last results.json")
+    ap.add_argument("--scenarios", nargs="*", default=None,
+                    help="accuracy: only these datasets (indoor_circle football_field paved_square "
+                         "crop_rows_lawnmower kitti07)")
+    ap.add_argument("--loop-closing", action="store_true",
+                    help="rendered scenarios with loop closing on (bench/loop_closing.yaml; it is "
+                         "off by default)")
     ap.add_argument("--reuse-runs", action="store_true",
                     help="run no SLAM: assemble from the runs already in the work folder")
     ap.add_argument("--report-only", action="store_true",

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
+#include <random>
 #include <map>
 #include <unordered_map>
 #include <unordered_set>
@@ -9,41 +11,10 @@
 #include "evp/slam/match/bow_matcher.h"
 #include "evp/slam/match/projection_matcher.h"
 #include "evp/slam/module/tracker.h"
+#include "evp/slam/solve/sim3.h"
 
 namespace evp::slam {
 namespace {
-
-// Pose optimisation of keyframe features `kf` against the points `matches` (keypoint -> point);
-// outliers are dropped from `matches`. Returns the inliers.
-int OptimizeAgainst(const PoseOptimizerOptions& options, const Map& map, const KeyFrame& kf,
-                    Eigen::Isometry3d* cam_from_world, std::vector<MapPointId>* matches) {
-  const auto& f = *kf.features;
-  std::vector<PoseObservation> obs;
-  std::vector<int> index;
-  for (int i = 0; i < static_cast<int>(matches->size()); ++i) {
-    const MapPoint* mp = map.point((*matches)[i]);
-    if (!mp) {
-      (*matches)[i] = MapPointId();
-      continue;
-    }
-    const auto& kp = f.keypoint(i);
-    obs.push_back({mp->position_in_world, Eigen::Vector2d(kp.pt.x, kp.pt.y),
-                   f.scales().inv_sigma2[kp.octave]});
-    index.push_back(i);
-  }
-  const auto res = OptimizePose(options, f.intrinsics(), *cam_from_world, obs);
-  if (!res) return 0;
-  *cam_from_world = Orthonormalized(res->cam_from_world);
-  int inliers = 0;
-  for (std::size_t k = 0; k < index.size(); ++k) {
-    if (res->outliers[k]) {
-      (*matches)[index[k]] = MapPointId();
-    } else {
-      ++inliers;
-    }
-  }
-  return inliers;
-}
 
 }  // namespace
 
@@ -62,7 +33,11 @@ LoopResult LoopCloser::Process(KeyFrameId kf, std::vector<LoopResult::Correction
     Eigen::Isometry3d corrected;
     std::vector<MapPointId> matches, loop_points;
     int inliers = 0;
-    if (!ComputeTransform(kf, candidate, &corrected, &matches, &loop_points, &inliers)) continue;
+    if (!ComputeTransform(kf, candidate, &corrected, &matches, &loop_points, &inliers,
+                          &result.rejected)) {
+      continue;
+    }
+    result.rejected.clear();
     result.loop = candidate;
     result.inliers = inliers;
     Correct(kf, candidate, corrected, matches, loop_points, &result);
@@ -147,55 +122,104 @@ std::vector<KeyFrameId> LoopCloser::Detect(KeyFrameId kf, LoopResult* result) {
 bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
                                   Eigen::Isometry3d* cam_from_world,
                                   std::vector<MapPointId>* matches,
-                                  std::vector<MapPointId>* loop_points, int* inliers) {
+                                  std::vector<MapPointId>* loop_points, int* inliers,
+                                  std::string* why) {
   const KeyFrame* kf = map_->keyframe(kf_id);
   const KeyFrame* cand = map_->keyframe(cand_id);
   const auto* ek = database_->Get(kf_id);
   const auto* ec = database_->Get(cand_id);
   if (!kf || !cand || !ek || !ec) return false;
   const auto& f = *kf->features;
-  // Candidate map points -> current keypoints, by BoW.
+  const auto& cf = *cand->features;
+  // Candidate map points -> current keypoints with map points, by BoW (ORB-SLAM2 SearchByBoW
+  // between the two keyframes): 3D-3D pairs, current map frame -> loop map frame.
   std::vector<bool> mask(cand->points.size());
   for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = map_->HasPoint(cand->points[i]);
   std::vector<int> bow;
-  if (SearchByBoW(matcher_, place_.bow_ratio, place_.bow_check_orientation, cand->features->view(),
-                  ec->features, mask, f.view(), ek->features, &bow) < options_.min_bow_matches) {
-    return false;
-  }
-  std::vector<Eigen::Vector3d> pw;
-  std::vector<Eigen::Vector2d> px;
-  std::vector<double> sigma;
-  std::vector<std::pair<int, MapPointId>> pairs;
+  SearchByBoW(matcher_, place_.bow_ratio, place_.bow_check_orientation, cf.view(), ec->features,
+              mask, f.view(), ek->features, &bow);
+  struct Pair {
+    int kf_index, cand_index;  // cand_index < 0: found by the guided search
+    MapPointId cur, loop;
+  };
+  std::vector<Pair> pairs;
   for (std::size_t q = 0; q < bow.size(); ++q) {
-    if (bow[q] < 0) continue;
-    const auto& kp = f.keypoint(bow[q]);
-    pw.push_back(map_->point(cand->points[q])->position_in_world);
-    px.emplace_back(kp.pt.x, kp.pt.y);
-    sigma.push_back(f.scales().scale[kp.octave]);
-    pairs.emplace_back(bow[q], cand->points[q]);
+    if (bow[q] < 0 || !map_->HasPoint(kf->points[bow[q]])) continue;
+    if (kf->points[bow[q]] == cand->points[q]) continue;  // already the same point
+    pairs.push_back({bow[q], static_cast<int>(q), kf->points[bow[q]], cand->points[q]});
   }
-  PnpOptions pnp = options_.pnp;
-  pnp.min_inliers = std::min(pnp.min_inliers, options_.min_pnp_inliers);
-  const auto solved = SolvePnpRansac(pnp, f.intrinsics(), pw, px, sigma,
-                                     static_cast<uint32_t>(kf_id.value));
-  if (!solved) return false;
-  matches->assign(f.size(), MapPointId());
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    if (solved->inliers[k]) (*matches)[pairs[k].first] = pairs[k].second;
-  }
-  *cam_from_world = Orthonormalized(solved->cam_from_world);
-  if (OptimizeAgainst(options_.pose, *map_, *kf, cam_from_world, matches) <
-      options_.min_pnp_inliers) {
+  if (static_cast<int>(pairs.size()) < options_.min_bow_matches) {
+    *why = "bow_matches";
     return false;
   }
-  // Guided search: the points of the candidate and its covisibles, projected.
-  std::unordered_set<MapPointId> seen;
-  std::vector<bool> taken(f.size(), false);
-  for (int i = 0; i < f.size(); ++i) {
-    if ((*matches)[i].valid()) {
-      taken[i] = true;
-      seen.insert((*matches)[i]);
+  const double chi2 = options_.reprojection_chi2;
+  // Reprojection test of a pair under loop_from_current: the loop point in the current
+  // keyframe, and (for BoW pairs) the current point in the candidate.
+  auto reprojects = [&](const Pair& p, const Sim3& loop_from_cur) {
+    const Sim3 cur_from_loop = loop_from_cur.Inverse();
+    const Eigen::Vector3d in_kf = kf->cam_from_world * (cur_from_loop * map_->point(p.loop)->position_in_world);
+    if (in_kf.z() <= 0) return false;
+    const auto& kp = f.keypoint(p.kf_index);
+    const Eigen::Vector2d e = f.intrinsics().Project(in_kf) - Eigen::Vector2d(kp.pt.x, kp.pt.y);
+    if (e.squaredNorm() * f.scales().inv_sigma2[kp.octave] > chi2) return false;
+    if (p.cand_index < 0) return true;
+    const Eigen::Vector3d in_cand = cand->cam_from_world * (loop_from_cur * map_->point(p.cur)->position_in_world);
+    if (in_cand.z() <= 0) return false;
+    const auto& ckp = cf.keypoint(p.cand_index);
+    const Eigen::Vector2d e2 = cf.intrinsics().Project(in_cand) - Eigen::Vector2d(ckp.pt.x, ckp.pt.y);
+    return e2.squaredNorm() * cf.scales().inv_sigma2[ckp.octave] <= chi2;
+  };
+  auto fit = [&](const std::vector<int>& use) -> std::optional<Sim3> {
+    std::vector<Eigen::Vector3d> a, b;
+    for (int k : use) {
+      a.push_back(map_->point(pairs[k].cur)->position_in_world);
+      b.push_back(map_->point(pairs[k].loop)->position_in_world);
     }
+    return AlignUmeyama(a, b, false);
+  };
+  // RANSAC over minimal sets of 3 pairs (scale fixed to 1: SE(3)).
+  std::mt19937 rng(static_cast<uint32_t>(kf_id.value * 7919 + cand_id.value));
+  std::vector<int> best_inliers;
+  const int n = static_cast<int>(pairs.size());
+  for (int it = 0; it < options_.ransac_iterations; ++it) {
+    std::vector<int> sample;
+    while (sample.size() < 3) {
+      const int k = static_cast<int>(rng() % static_cast<uint32_t>(n));
+      if (std::find(sample.begin(), sample.end(), k) == sample.end()) sample.push_back(k);
+    }
+    const auto model = fit(sample);
+    if (!model) continue;
+    std::vector<int> in;
+    for (int k = 0; k < n; ++k) {
+      if (reprojects(pairs[k], *model)) in.push_back(k);
+    }
+    if (in.size() > best_inliers.size()) best_inliers = in;
+  }
+  if (static_cast<int>(best_inliers.size()) < options_.min_ransac_inliers) {
+    *why = "ransac_inliers";
+    return false;
+  }
+  auto model = fit(best_inliers);
+  if (!model) {
+    *why = "ransac_inliers";
+    return false;
+  }
+  // Guided search: the points of the candidate and its covisibles, projected into the current
+  // keyframe with the transform; new pairs where the current keypoint has a point of its own.
+  Eigen::Isometry3d cur_from_loop = Eigen::Isometry3d::Identity();
+  {
+    const Sim3 inv = model->Inverse();
+    cur_from_loop.linear() = inv.rotation;
+    cur_from_loop.translation() = inv.translation;
+  }
+  *cam_from_world = Orthonormalized(kf->cam_from_world * cur_from_loop);
+  matches->assign(f.size(), MapPointId());
+  std::vector<bool> taken(f.size(), false);
+  std::unordered_set<MapPointId> seen;
+  for (int k : best_inliers) {
+    (*matches)[pairs[k].kf_index] = pairs[k].loop;
+    taken[pairs[k].kf_index] = true;
+    seen.insert(pairs[k].loop);
   }
   loop_points->clear();
   std::vector<KeyFrameId> loop_kfs = {cand_id};
@@ -232,15 +256,47 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
       desc.push_back(mp->descriptor);
     }
   }
+  std::vector<int> use = best_inliers;
   if (!queries.empty()) {
     std::vector<int> found;
     SearchByProjection(matcher_, queries, desc, f.view(), &taken, &found);
     for (std::size_t q = 0; q < found.size(); ++q) {
-      if (found[q] >= 0) (*matches)[found[q]] = ids[q];
+      if (found[q] < 0) continue;
+      const MapPointId cur = kf->points[found[q]];
+      if (map_->HasPoint(cur) && cur != ids[q]) {
+        pairs.push_back({found[q], -1, cur, ids[q]});
+        use.push_back(static_cast<int>(pairs.size()) - 1);
+      } else if (!map_->HasPoint(cur)) {
+        (*matches)[found[q]] = ids[q];  // fused by observation; not part of the fit
+      }
     }
   }
-  *inliers = OptimizeAgainst(options_.pose, *map_, *kf, cam_from_world, matches);
-  return *inliers >= options_.min_total_inliers;
+  // Refit on every pair that reprojects, count, and keep those as the loop's matches.
+  for (int round = 0; round < 2; ++round) {
+    auto refit = fit(use);
+    if (!refit) break;
+    model = refit;
+    std::vector<int> keep;
+    for (int k : use) {
+      if (reprojects(pairs[k], *model)) keep.push_back(k);
+    }
+    use.swap(keep);
+    if (static_cast<int>(use.size()) < 3) break;
+  }
+  {
+    const Sim3 inv = model->Inverse();
+    cur_from_loop.linear() = inv.rotation;
+    cur_from_loop.translation() = inv.translation;
+  }
+  *cam_from_world = Orthonormalized(kf->cam_from_world * cur_from_loop);
+  for (auto& m : *matches) m = MapPointId();
+  for (int k : use) (*matches)[pairs[k].kf_index] = pairs[k].loop;
+  *inliers = static_cast<int>(use.size());
+  if (*inliers < options_.min_total_inliers) {
+    *why = "guided_inliers";
+    return false;
+  }
+  return true;
 }
 
 int LoopCloser::FuseInto(KeyFrameId target_id, const std::vector<MapPointId>& points) {
@@ -378,7 +434,7 @@ void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isom
   add_edge(kf_id, loop_id, true);
   const PoseGraphResult solved = OptimizePoseGraph(options_.pose_graph, nodes, edges);
   if (!solved.success) {
-    result->rejected = "pose graph";
+    result->rejected = "pose_graph";
     // The loop-side fusion stands; the moved keyframes stay where the transform put them.
   } else {
     // 5. Write back: poses, and every point moved with its reference keyframe.

@@ -158,6 +158,26 @@ double Slam::CloseLoops(KeyFrameId kf) {
   counters_.Add("loop.us.total", us(r.duration_ms));
   if (r.candidates) counters_.Add("loop.candidates");
   if (r.detected) counters_.Add("loop.detected");
+  if (r.detected || r.accepted) {
+    const KeyFrame* a = nullptr;
+    const KeyFrame* b = nullptr;
+    int64_t ta = 0, tb = 0;
+    {
+      std::lock_guard<std::mutex> lock(map_->mutex());
+      a = map_->keyframe(r.current);
+      b = map_->keyframe(r.loop);
+      ta = a ? a->utime_us : 0;
+      tb = b ? b->utime_us : 0;
+    }
+    if (r.accepted) {
+      spdlog::info("loop closed: keyframe {} (t {} us) -> {} (t {} us), {} inliers, {} points "
+                   "fused, keyframe moved {:.3f} m, {:.1f} ms",
+                   r.current.value, ta, r.loop.value, tb, r.inliers, r.fused, r.correction_m,
+                   r.duration_ms);
+    } else {
+      spdlog::debug("loop at keyframe {} (t {} us) rejected: {}", r.current.value, ta, r.rejected);
+    }
+  }
   if (r.accepted) {
     counters_.Add("loop.closures");
     counters_.Add("loop.fused_points", r.fused);

@@ -6,10 +6,18 @@
 ///
 /// The transform is SE(3) with the scale fixed to 1: with telemetry the map is metric (scale set
 /// at initialisation and kept by the height corrections of WorldAligner), so a loop has no scale
-/// to correct. It is found as the pose of the current keyframe in the loop keyframe's map
-/// (matches by BoW -> P3P RANSAC -> motion-only BA -> guided projection search of the loop
-/// keyframe's local map -> BA again), which is the SE(3) form of ORB-SLAM's Sim3Solver +
-/// SearchBySim3 + OptimizeSim3 and reuses their reprojection-error tests.
+/// to correct (without telemetry scale drift stays uncorrected: Sim(3) is not implemented). It is
+/// the SE(3) form of ORB-SLAM's Sim3Solver + SearchBySim3 + OptimizeSim3: 3D-3D pairs of map
+/// points matched by BoW between the two keyframes, RANSAC over minimal sets of 3 with Umeyama
+/// (scale fixed) and ORB-SLAM's reprojection test in both keyframes, a guided projection search
+/// of the loop keyframe's local map, and a refit on every pair that reprojects. (A first version
+/// took the pose of the current keyframe by PnP against the loop points alone; with the small,
+/// one-sided overlap of two downward views it fell into the tilt/shift ambiguity of a planar
+/// patch and moved the keyframe 0.5 m the wrong way; the 3D-3D fit does not.)
+///
+/// Known limitation: over periodic ground (crop rows, 0.75 m period) the fit can lock onto a
+/// solution shifted by one period (seen once: a 0.86 m correction that doubled the ATE), which is
+/// one reason loop closing is off by default (`loop.enabled`).
 ///
 /// Thread: the loop-closing thread (async) or the tracker's thread after local mapping (sync).
 /// Process() takes the map's mutex for the whole correction (ORB-SLAM stops local mapping).
@@ -25,11 +33,9 @@
 #include "evp/slam/data/map.h"
 #include "evp/slam/match/matcher_options.h"
 #include "evp/slam/optimize/pose_graph.h"
-#include "evp/slam/optimize/pose_optimizer.h"
 #include "evp/slam/place/keyframe_database.h"
 #include "evp/slam/place/place_options.h"
 #include "evp/slam/place/vocabulary.h"
-#include "evp/slam/solve/pnp.h"
 
 namespace evp::slam {
 
@@ -40,13 +46,13 @@ struct LoopOptions {
   int min_keyframes_since_loop = 10;  ///< keyframe ids between two loops, at least
   int consistency = 3;                ///< consecutive keyframes whose candidate groups agree
   int min_keyframe_gap = 20;          ///< candidates at least this many keyframe ids older
-  int min_bow_matches = 20;           ///< matches by BoW to a candidate
-  int min_pnp_inliers = 20;           ///< inliers of the transform (RANSAC + BA)
+  int min_bow_matches = 20;           ///< 3D-3D matches by BoW to a candidate
+  int ransac_iterations = 300;        ///< RANSAC iterations of the transform, count
+  double reprojection_chi2 = 9.21;    ///< pair inlier: reprojection error chi2 (2 dof, 99 %) in both keyframes
+  int min_ransac_inliers = 20;        ///< RANSAC inliers of the transform
   int min_total_inliers = 40;         ///< inliers after the guided search of the loop's local map
   float guided_radius_multiplier = 3.0f;  ///< guided search window, times the local-map radius
   int strong_covisibility = 100;      ///< essential graph: covisibility edges of this weight and up
-  PnpOptions pnp;
-  PoseOptimizerOptions pose;
   PoseGraphOptions pose_graph;
 
   template <class V>
@@ -57,12 +63,12 @@ struct LoopOptions {
     v("consistency", consistency, "keyframes");
     v("min_keyframe_gap", min_keyframe_gap, "keyframes");
     v("min_bow_matches", min_bow_matches, "matches");
-    v("min_pnp_inliers", min_pnp_inliers, "matches");
+    v("ransac_iterations", ransac_iterations, "count");
+    v("reprojection_chi2", reprojection_chi2, "chi2");
+    v("min_ransac_inliers", min_ransac_inliers, "matches");
     v("min_total_inliers", min_total_inliers, "matches");
     v("guided_radius_multiplier", guided_radius_multiplier, "");
     v("strong_covisibility", strong_covisibility, "points");
-    v("pnp", pnp, "");
-    v("pose", pose, "");
     v("pose_graph", pose_graph, "");
   }
   void Check() const {
@@ -70,12 +76,12 @@ struct LoopOptions {
     EVP_CONFIG_CHECK(min_keyframes_since_loop >= 0, "loop.min_keyframes_since_loop >= 0");
     EVP_CONFIG_CHECK(consistency >= 0, "loop.consistency >= 0");
     EVP_CONFIG_CHECK(min_keyframe_gap >= 1, "loop.min_keyframe_gap >= 1");
-    EVP_CONFIG_CHECK(min_bow_matches >= 4 && min_pnp_inliers >= 4 && min_total_inliers >= 4,
+    EVP_CONFIG_CHECK(min_bow_matches >= 4 && min_ransac_inliers >= 3 && min_total_inliers >= 3,
                      "loop: match thresholds >= 4");
     EVP_CONFIG_CHECK(guided_radius_multiplier >= 1, "loop.guided_radius_multiplier >= 1");
+    EVP_CONFIG_CHECK(ransac_iterations >= 1, "loop.ransac_iterations >= 1");
+    EVP_CONFIG_CHECK(reprojection_chi2 > 0, "loop.reprojection_chi2 > 0");
     EVP_CONFIG_CHECK(strong_covisibility >= 1, "loop.strong_covisibility >= 1");
-    pnp.Check();
-    pose.Check();
     pose_graph.Check();
   }
 };
@@ -127,7 +133,7 @@ class LoopCloser {
   /// Pose of `kf` in the map of `candidate`; fills the keypoint -> loop point matches.
   bool ComputeTransform(KeyFrameId kf, KeyFrameId candidate, Eigen::Isometry3d* cam_from_world,
                         std::vector<MapPointId>* matches, std::vector<MapPointId>* loop_points,
-                        int* inliers);
+                        int* inliers, std::string* why);
   void Correct(KeyFrameId kf, KeyFrameId loop, const Eigen::Isometry3d& corrected,
                const std::vector<MapPointId>& matches, const std::vector<MapPointId>& loop_points,
                LoopResult* result);

@@ -1,0 +1,182 @@
+// Loop closing on a rendered flight that comes back to its start: a circle and a bit, with
+// altitude and attitude telemetry (metric world). With loop closing the final trajectory's
+// rigidly aligned ATE must drop against the same run without it; sync mode is deterministic.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+
+#include "evp/render/flight_path.h"
+#include "evp/slam/system/slam.h"
+#include "rendered_flight.h"
+
+namespace evp::slam {
+namespace {
+
+// A circle of radius 10 m at 12 m over procedural ground, 1.2 laps at 3 m/s, 10 Hz.
+test::RenderedFlight MakeCircleFlight() {
+  test::RenderedFlight f;
+  f.camera = render::CameraIntrinsics();
+  render::GroundOptions g;
+  g.metres_per_px = 0.02;
+  g.procedural.size_px = 3072;
+  g.procedural.seed = 7;
+  // No crop rows: their 0.75 m period can alias the loop transform by one row period (a known
+  // limitation, see loop/loop_closer.h).
+  g.procedural.row_contrast = 0.0;
+  auto ground = render::GroundTexture::Load(g);
+  render::RenderOptions ro;
+  ro.camera = f.camera;
+  ro.noise_sigma = 1.5;
+  ro.motion_blur = false;
+  ro.seed = 7;
+  render::Renderer renderer(ground, ro);
+  render::FlightPathOptions p;
+  p.type = "circle";
+  p.altitude_m = 12.0;
+  p.speed_m_s = 3.0;
+  p.hover_s = 0.5;
+  p.circle.radius_m = 10.0;
+  p.circle.laps = 1.2;
+  p.seed = 7;
+  const render::FlightPath path(p);
+  const Eigen::Isometry3d body_from_camera = render::DownwardBodyFromCamera();
+  const int frames = static_cast<int>(path.duration_s() / 0.1);
+  for (int i = 0; i < frames; ++i) {
+    const Eigen::Isometry3d wb = path.At(0.1 * i).world_from_body;
+    const Eigen::Isometry3d wc = wb * body_from_camera;
+    render::RenderRequest req;
+    req.world_from_camera = wc;
+    req.frame_index = static_cast<uint64_t>(i);
+    f.images.push_back(renderer.Render(req));
+    f.utime_us.push_back(1000000 + 100000 * static_cast<int64_t>(i));
+    f.world_from_camera.push_back(wc);
+    f.world_from_body.push_back(wb);
+  }
+  return f;
+}
+
+// RMS position error after a rigid (SE(3)) alignment of `est` onto `truth`.
+double AteSe3(const std::vector<Eigen::Vector3d>& est, const std::vector<Eigen::Vector3d>& truth) {
+  const int n = static_cast<int>(est.size());
+  Eigen::Vector3d me = Eigen::Vector3d::Zero(), mt = Eigen::Vector3d::Zero();
+  for (int i = 0; i < n; ++i) {
+    me += est[i];
+    mt += truth[i];
+  }
+  me /= n;
+  mt /= n;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < n; ++i) cov += (truth[i] - mt) * (est[i] - me).transpose();
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d s = Eigen::Matrix3d::Identity();
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) s(2, 2) = -1;
+  const Eigen::Matrix3d r = svd.matrixU() * s * svd.matrixV().transpose();
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    const double e2 = (r * (est[i] - me) + mt - truth[i]).squaredNorm();
+    sum += e2;
+    if (std::getenv("EVP_TEST_VERBOSE") && i % 40 == 0) {
+      std::printf("  pose %d error %.3f m\n", i, std::sqrt(e2));
+    }
+  }
+  return std::sqrt(sum / n);
+}
+
+struct LoopRun {
+  double ate_m = 0;
+  int tracked = 0;
+  int64_t closures = 0, detected = 0, rejected = 0, resets = 0;
+  std::vector<double> loop_ms;
+  std::vector<Eigen::Vector3d> final_positions;
+};
+
+LoopRun Fly(const test::RenderedFlight& f, bool loop) {
+  SlamOptions o = f.Options();
+  o.loop.enabled = loop;  // off by default (loop.enabled)
+  Slam slam(o);
+  std::map<int64_t, int> frame_of;
+  LoopRun out;
+  for (std::size_t i = 0; i < f.images.size(); ++i) {
+    EXPECT_TRUE(slam.AddTelemetry(f.TelemetryAt(static_cast<int>(i))));
+    const TrackResult r = slam.TrackImage(f.images[i], f.utime_us[i]);
+    frame_of[f.utime_us[i]] = static_cast<int>(i);
+    out.tracked += r.pose_valid;
+    if (std::getenv("EVP_TEST_VERBOSE") && (r.timings.loop_ms > 0 || i % 50 == 0)) {
+      std::printf("frame %zu %s kf %d loop %.1f ms closures %ld\n", i, ToString(r.state),
+                  r.num_keyframes, r.timings.loop_ms,
+                  static_cast<long>(slam.counters().Get("loop.closures")));
+    }
+  }
+  std::vector<Eigen::Vector3d> est, truth;
+  for (const auto& e : slam.Trajectory()) {
+    est.push_back(e.world_from_camera.translation());
+    truth.push_back(f.world_from_camera[frame_of.at(e.utime_us)].translation());
+  }
+  out.final_positions = est;
+  out.ate_m = est.size() >= 3 ? AteSe3(est, truth) : 1e9;
+  out.closures = slam.counters().Get("loop.closures");
+  out.detected = slam.counters().Get("loop.detected");
+  out.rejected = slam.counters().Get("loop.rejected");
+  out.resets = slam.counters().Get("resets");
+  out.loop_ms = slam.LoopDurationsMs();
+  if (std::getenv("EVP_TEST_VERBOSE")) {
+    for (const auto& [name, n] : slam.counters().Snapshot()) {
+      if (name.rfind("loop.", 0) == 0) std::printf("  %s = %ld\n", name.c_str(), static_cast<long>(n));
+    }
+  }
+  return out;
+}
+
+class LoopClosingTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { flight_ = new test::RenderedFlight(MakeCircleFlight()); }
+  static void TearDownTestSuite() {
+    delete flight_;
+    delete on_;
+  }
+  // The run with loop closing, made once for both tests.
+  static const LoopRun& On() {
+    if (!on_) on_ = new LoopRun(Fly(*flight_, true));
+    return *on_;
+  }
+  static test::RenderedFlight* flight_;
+  static LoopRun* on_;
+};
+test::RenderedFlight* LoopClosingTest::flight_ = nullptr;
+LoopRun* LoopClosingTest::on_ = nullptr;
+
+TEST_F(LoopClosingTest, ClosingTheCircleReducesTheError) {
+  const int n = static_cast<int>(flight_->images.size());
+  const LoopRun off = Fly(*flight_, false);
+  const LoopRun& on = On();
+  std::printf("%d frames; loop closing off: ATE %.3f m, %d tracked; on: ATE %.3f m, %d tracked, "
+              "%ld closed / %ld detected / %ld rejected, loop %.1f ms\n",
+              n, off.ate_m, off.tracked, on.ate_m, on.tracked, static_cast<long>(on.closures),
+              static_cast<long>(on.detected), static_cast<long>(on.rejected),
+              on.loop_ms.empty() ? 0.0 : on.loop_ms.front());
+  EXPECT_EQ(off.closures, 0);
+  EXPECT_EQ(off.resets, 0);
+  EXPECT_EQ(on.resets, 0);
+  EXPECT_GE(on.closures, 1);
+  EXPECT_GE(on.tracked, n * 9 / 10);
+  EXPECT_LT(on.ate_m, 0.8 * off.ate_m);
+}
+
+TEST_F(LoopClosingTest, SyncModeIsDeterministic) {
+  const LoopRun& a = On();
+  const LoopRun b = Fly(*flight_, true);
+  EXPECT_EQ(a.closures, b.closures);
+  ASSERT_EQ(a.final_positions.size(), b.final_positions.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < a.final_positions.size(); ++i) {
+    worst = std::max(worst, (a.final_positions[i] - b.final_positions[i]).norm());
+  }
+  EXPECT_LT(worst, 1e-6);
+}
+
+}  // namespace
+}  // namespace evp::slam
