@@ -212,7 +212,13 @@ std::string StatsToJson(const RunStats& s) {
     << ",\n  \"loop_keyframe_ms_mean\": " << s.loop_keyframe_ms_mean
     << ",\n  \"loop_detected\": " << s.loop_detected
     << ",\n  \"loop_closures\": " << s.loop_closures
-    << ",\n  \"loop_rejected\": " << s.loop_rejected;
+    << ",\n  \"loop_rejected\": " << s.loop_rejected << ",\n  \"loop_rejected_by_reason\": {";
+  bool first_reason = true;
+  for (const auto& [reason, n] : s.loop_rejected_by_reason) {
+    o << (first_reason ? "" : ", ") << "\"" << reason << "\": " << n;
+    first_reason = false;
+  }
+  o << "}";
   if (!s.loop_ms.empty()) {
     double sum = 0;
     for (double v : s.loop_ms) sum += v;
@@ -421,6 +427,9 @@ RunStats RunSlam(const RunnerArgs& args) {
   stats.loop_closures = slam.counters().Get("loop.closures");
   stats.loop_rejected = slam.counters().Get("loop.rejected");
   stats.loop_ms = slam.LoopDurationsMs();
+  for (const auto& [name, n] : slam.counters().Snapshot()) {
+    if (name.rfind("loop.rejected.", 0) == 0) stats.loop_rejected_by_reason[name.substr(14)] = n;
+  }
   if (stats.loop_keyframes > 0) {
     stats.loop_keyframe_ms_mean =
         1e-3 * static_cast<double>(slam.counters().Get("loop.us.total")) / stats.loop_keyframes;

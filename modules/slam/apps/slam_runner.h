@@ -71,6 +71,7 @@ struct RunStats {
   /// of each closed loop (the whole loop-closing step), ms; the mean detection time per keyframe.
   int64_t loop_keyframes = 0, loop_detected = 0, loop_closures = 0, loop_rejected = 0;
   std::vector<double> loop_ms;
+  std::map<std::string, int64_t> loop_rejected_by_reason;  ///< "ransac_inliers", "bow_matches", ...
   double loop_keyframe_ms_mean = 0;
   int64_t relocalizations = 0;      ///< relocalisations (all candidate sources)
   int64_t relocalizations_bow = 0;  ///< of which from the keyframe database
