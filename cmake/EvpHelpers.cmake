@@ -6,6 +6,12 @@ target_compile_options(evp_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unus
 if(EVP_SANITIZE)
   target_compile_options(evp_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer)
   target_link_options(evp_warnings INTERFACE -fsanitize=address,undefined)
+  # Eigen assumes malloc is not 16-byte aligned under ASan and switches to its own aligned
+  # allocator, whose free() reads a header that Debian's (unsanitized) Ceres never wrote when it
+  # allocated the same Eigen objects: a heap-buffer-overflow in handmade_aligned_free, seen in
+  # ceres::GradientChecker::ProbeResults. ASan's malloc on x86-64 is 16-byte aligned, as glibc's,
+  # so keep the ABI the libraries were built with.
+  target_compile_definitions(evp_warnings INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # evp_add_library(NAME SOURCES a.cc b.cc LINKS x y)

@@ -147,13 +147,11 @@ TEST(LocalBundleAdjustment, AbortFlagAndTimeBudgetStopEarly) {
   BundleAdjustmentOptions tight;
   tight.max_time_s = 1e-4;
   tight.max_iterations_first = 100;
-  const auto t0 = std::chrono::steady_clock::now();
+  // The time budget stops the solver after its first iteration or two (timing itself is for
+  // bench/, not a test: the iteration count is what the budget decides).
   const auto r2 = LocalBundleAdjustment(tight, s.problem);
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_TRUE(r2.aborted);
   EXPECT_LT(r2.iterations, 5);
-  EXPECT_LT(ms, 500.0);
 }
 
 TEST(LocalBundleAdjustment, InvalidProblemsFailCleanly) {

@@ -131,7 +131,7 @@ Eigen::Isometry3d CeresPose(const Data& d, const Eigen::Isometry3d& init, int it
   return out;
 }
 
-TEST(OptimizePose, TimingFor500Points) {
+TEST(OptimizePose, FiveHundredPointsWithOutliersAgainstCeresHuber) {
   Data d = Make(500, 0.2, 64);
   ASSERT_EQ(d.obs.size(), 500u);
   const Eigen::Isometry3d init = Perturb(d.truth, 0.01, 0.3);
@@ -151,8 +151,8 @@ TEST(OptimizePose, TimingFor500Points) {
               gn_ms, ceres_ms);
   EXPECT_TRUE(test::PoseNear(r->cam_from_world, d.truth, 0.002, 0.1));
   EXPECT_TRUE(test::PoseNear(c, d.truth, 0.003, 0.2));
-  // Budget of the tracking hot path (generous for loaded CI machines / debug builds).
-  EXPECT_LT(gn_ms, 15.0);
+  // The times are printed for comparison only: tracking time is measured in bench/ (evp-slam-run
+  // --stats, bench/run-all), never asserted in a test.
 }
 
 }  // namespace
