@@ -17,8 +17,8 @@ endif()
 
 # evp-slam-run's tests.
 add_subdirectory(apps)
-# The vocabulary and place-recognition tests render their images too.
-foreach(t slam_vocabulary slam_relocalization slam_loop_closing)
+# The vocabulary, place-recognition and saved-map tests render their images too.
+foreach(t slam_vocabulary slam_relocalization slam_loop_closing slam_map_io)
   if(TARGET ${t})
     target_link_libraries(${t} PRIVATE evp_render)
   endif()

@@ -314,8 +314,7 @@ LoadedMap DeserializeMap(const std::string& bytes, int covisibility_min_shared) 
   return out;
 }
 
-void SaveMapFile(const Map& map, const MapFileInfo& info, const std::string& path) {
-  const std::string bytes = SerializeMap(map, info);
+void WriteMapFileBytes(const std::string& bytes, const std::string& path) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -332,14 +331,23 @@ void SaveMapFile(const Map& map, const MapFileInfo& info, const std::string& pat
   }
 }
 
-LoadedMap LoadMapFile(const std::string& path, int covisibility_min_shared) {
+void SaveMapFile(const Map& map, const MapFileInfo& info, const std::string& path) {
+  WriteMapFileBytes(SerializeMap(map, info), path);
+}
+
+std::string ReadMapFileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw MapFileError("cannot open map file '" + path + "'");
   std::ostringstream bytes;
   bytes << in.rdbuf();
   if (in.bad()) throw MapFileError("cannot read map file '" + path + "'");
+  return bytes.str();
+}
+
+LoadedMap LoadMapFile(const std::string& path, int covisibility_min_shared) {
+  const std::string bytes = ReadMapFileBytes(path);
   try {
-    return DeserializeMap(bytes.str(), covisibility_min_shared);
+    return DeserializeMap(bytes, covisibility_min_shared);
   } catch (const MapFileError& e) {
     throw MapFileError(path + ": " + e.what());
   }

@@ -90,6 +90,7 @@ void Slam::Build(const SlamOptions& options) {
     aligner_->Configure(options.world);
   }
   initialized_ = false;
+  map_loaded_ = false;
   if (options.threading == "async") StartMapper();
 }
 
@@ -359,9 +360,10 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
         r.state = TrackingState::kLost;
         counters_.Add("tracking.lost_frames");
         ++lost_frames_;
-        if (map_->NumKeyFrames() <= options_.reset_if_lost_keyframes ||
-            (options_.reset_after_lost_frames > 0 &&
-             lost_frames_ >= options_.reset_after_lost_frames)) {
+        // A loaded map is the world frame the flight was planned in: lost frames never drop it.
+        if (!map_loaded_ && (map_->NumKeyFrames() <= options_.reset_if_lost_keyframes ||
+                             (options_.reset_after_lost_frames > 0 &&
+                              lost_frames_ >= options_.reset_after_lost_frames))) {
           counters_.Add("tracking.early_resets");
           ResetLocked();
         }
@@ -529,6 +531,7 @@ void Slam::ResetLocked() {
   tracker_ = std::make_unique<Tracker>(options_.tracking, options_.matcher, map_.get());
   ConnectTracker();
   initialized_ = false;
+  map_loaded_ = false;
   lost_frames_ = 0;
   ++reset_counter_;
   counters_.Add("resets");

@@ -20,6 +20,7 @@ void WorldAligner::Configure(const WorldOptions& options) {
     for (int c = 0; c < 3; ++c) body_from_camera_(r, c) = options.body_from_camera[3 * r + c];
   }
   aligned_ = false;
+  loaded_ = false;
 }
 
 bool WorldAligner::Add(const Telemetry& t, std::string* why) {
@@ -92,7 +93,7 @@ std::optional<double> WorldAligner::RotationErrorDeg(int64_t utime1_us, int64_t 
 }
 
 std::optional<MapSimilarity> WorldAligner::Align(Map* map) {
-  if (!options_.use_telemetry || aligned_) return std::nullopt;
+  if (!options_.use_telemetry || aligned_ || loaded_) return std::nullopt;
   const KeyFrame* root = map->keyframe(map->root());
   if (!root) return std::nullopt;
   const auto t = At(root->utime_us);
@@ -121,7 +122,7 @@ std::optional<MapSimilarity> WorldAligner::Align(Map* map) {
 }
 
 std::optional<MapSimilarity> WorldAligner::CorrectDrift(Map* map, KeyFrameId kf_id) {
-  if (!aligned_ || !options_.correct_scale_drift) return std::nullopt;
+  if (!aligned_ || loaded_ || !options_.correct_scale_drift) return std::nullopt;
   const KeyFrame* kf = map->keyframe(kf_id);
   if (!kf) return std::nullopt;
   const auto h = HeightAt(kf->utime_us);
@@ -145,8 +146,14 @@ std::optional<MapSimilarity> WorldAligner::CorrectDrift(Map* map, KeyFrameId kf_
   return sim;
 }
 
+void WorldAligner::MarkLoaded(bool metric) {
+  aligned_ = metric;
+  loaded_ = true;
+}
+
 void WorldAligner::Reset() {
   aligned_ = false;
+  loaded_ = false;
 }
 
 }  // namespace evp::slam

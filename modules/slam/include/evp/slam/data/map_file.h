@@ -60,4 +60,11 @@ void SaveMapFile(const Map& map, const MapFileInfo& info, const std::string& pat
 /// Reads a map file; throws MapFileError naming the file and the defect.
 LoadedMap LoadMapFile(const std::string& path, int covisibility_min_shared = 15);
 
+/// Writes `bytes` (from SerializeMap) to `path` atomically (temporary file renamed into place).
+/// Throws MapFileError if it cannot be written. Lets a caller serialise under its map lock and
+/// write after releasing it.
+void WriteMapFileBytes(const std::string& bytes, const std::string& path);
+/// The raw bytes of the file at `path` (not checked); throws MapFileError if it cannot be read.
+std::string ReadMapFileBytes(const std::string& path);
+
 }  // namespace evp::slam

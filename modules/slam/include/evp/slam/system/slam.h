@@ -30,6 +30,7 @@
 #include "evp/common/counters.h"
 #include "evp/slam/camera/camera_model.h"
 #include "evp/slam/data/map.h"
+#include "evp/slam/data/map_file.h"
 #include "evp/slam/feature/orb_extractor.h"
 #include "evp/slam/module/initializer.h"
 #include "evp/slam/module/local_mapper.h"
@@ -128,6 +129,24 @@ class Slam {
 
   /// Drops the map and starts initialising again (reset_counter increases). Any thread.
   void Reset();
+
+  /// Writes the current map to `path` (data/map_file.h format, written atomically) with its
+  /// world frame (metric or up to scale) and `description`. The map is serialised under its
+  /// lock and written after releasing it. Throws MapFileError if there is no map yet (no
+  /// keyframe) or the file cannot be written. Any thread.
+  void SaveMap(const std::string& path, const std::string& description = "");
+  /// Replaces the current map by the saved one at `path` and relocalises in it: the file is
+  /// read and checked first (MapFileError, naming the defect, leaves everything as it was: a
+  /// file that is corrupt, truncated, empty of keyframes, or made with other intrinsics).
+  /// Then the mapping threads are stopped (async), the map, place-recognition database,
+  /// trajectory and tracker are replaced, the world frame becomes the saved one (no new
+  /// alignment or scale correction; see WorldAligner::MarkLoaded), the state becomes LOST so
+  /// that the next image relocalises by bag of words, and reset_counter increases. Lost
+  /// frames never reset a loaded map (until Reset, Reconfigure or another LoadMap). Returns
+  /// what the file says about itself. Call from the tracking thread or with it stopped.
+  MapFileInfo LoadMap(const std::string& path);
+  /// True from a successful LoadMap until the map is reset or reconfigured. Any thread.
+  bool map_loaded() const { return map_loaded_; }
   /// While disabled, images are accepted but not processed (state kDisabled). Any thread.
   void SetEnabled(bool enabled);
   bool enabled() const { return enabled_; }
@@ -210,6 +229,7 @@ class Slam {
   int64_t last_utime_us_ = INT64_MIN;
   int64_t frame_count_ = 0;
   int lost_frames_ = 0;  // consecutive lost frames
+  std::atomic<bool> map_loaded_{false};  // the map came from LoadMap
   std::atomic<int> reset_counter_{0};
   std::atomic<bool> enabled_{true};
   std::vector<FrameRecord> records_;  // guarded by the map mutex

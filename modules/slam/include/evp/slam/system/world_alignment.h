@@ -65,7 +65,15 @@ class WorldAligner {
   /// New options; forgets the alignment (keeps the telemetry samples).
   void Configure(const WorldOptions& options);
 
+  /// The map was replaced by a saved one (Slam::LoadMap): aligned() becomes `metric` (a metric
+  /// map is already in the world frame), Align() does nothing, and CorrectDrift() does nothing
+  /// either: a loaded map keeps the scale and origin it was saved with, so poses stay in the
+  /// saved world frame. Reset() and Configure() end this state. Caller holds the map lock.
+  void MarkLoaded(bool metric);
+
   bool aligned() const { return aligned_; }
+  /// True after MarkLoaded until Reset()/Configure().
+  bool loaded() const { return loaded_; }
   void Reset();
 
  private:
@@ -74,6 +82,7 @@ class WorldAligner {
   mutable std::mutex mutex_;
   std::deque<Telemetry> samples_;
   bool aligned_ = false;
+  bool loaded_ = false;
 };
 
 }  // namespace evp::slam
