@@ -26,10 +26,13 @@ const char* kUsage =
     "                    [--camera FILE] [--config FILE] --trajectory OUT.txt\n"
     "                    [--keyframes OUT.txt] [--stats OUT.json] [--timeline OUT.csv]\n"
     "                    [--threading sync|async]\n"
+    "                    [--load-map IN.evpmap] [--save-map OUT.evpmap]\n"
     "                    [--max-frames N] [--no-progress] [--quiet-config]\n"
     "                    [--log-frames] [--image-channel CH] [--telemetry-channel CH]\n"
     "  --format lcmlog (auto for an LCM log file): IMAGE (JPEG or raw) and TELEMETRY events of\n"
-    "  an EVP log; give the camera with --camera or --config. --telemetry-channel '' = none.\n";
+    "  an EVP log; give the camera with --camera or --config. --telemetry-channel '' = none.\n"
+    "  --load-map: start from a saved map (same camera) and relocalise in it: poses are in its\n"
+    "  world frame, no new initialisation. --save-map: write the final map after mapping ends.\n";
 
 bool Exists(const std::string& p) {
   struct stat st;
@@ -92,6 +95,10 @@ bool ParseRunnerArgs(int argc, char** argv, RunnerArgs* a) {
       a->timeline = value();
     } else if (k == "--threading") {
       a->threading = value();
+    } else if (k == "--load-map") {
+      a->load_map = value();
+    } else if (k == "--save-map") {
+      a->save_map = value();
     } else if (k == "--image-channel") {
       a->image_channel = value();
     } else if (k == "--telemetry-channel") {
@@ -206,7 +213,9 @@ std::string StatsToJson(const RunStats& s) {
     first = false;
   }
   o << "}";
-  o << ",\n  \"relocalizations\": " << s.relocalizations
+  o << ",\n  \"map_loaded\": " << (s.map_loaded ? "true" : "false")
+    << ",\n  \"first_relocalized_frame\": " << s.first_relocalized_frame
+    << ",\n  \"relocalizations\": " << s.relocalizations
     << ",\n  \"relocalizations_bow\": " << s.relocalizations_bow
     << ",\n  \"loop_keyframes\": " << s.loop_keyframes
     << ",\n  \"loop_keyframe_ms_mean\": " << s.loop_keyframe_ms_mean
@@ -317,6 +326,19 @@ RunStats RunSlam(const RunnerArgs& args) {
               << OptionsToYaml(options) << "\n";
   }
   Slam slam(options);
+  if (!args.load_map.empty()) {
+    try {
+      const MapFileInfo info = slam.LoadMap(args.load_map);
+      if (args.print_config) {
+        std::cerr << "# loaded map " << args.load_map << ": "
+                  << (info.world_frame == 0 ? "world metric" : "first camera up to scale")
+                  << ", '" << info.description << "'\n";
+      }
+    } catch (const MapFileError& e) {
+      throw ConfigError(std::string("--load-map: ") + e.what());
+    }
+    stats.map_loaded = true;
+  }
   const bool tty = args.progress && ::isatty(2);
   int64_t total = source->Size();
   if (args.max_frames >= 0 && (total < 0 || total > args.max_frames)) total = args.max_frames;
@@ -345,6 +367,10 @@ RunStats RunSlam(const RunnerArgs& args) {
     ++stats.frames;
     if (r.initialized_now && stats.init_frame < 0) stats.init_frame = r.frame_index;
     if (r.pose_valid) ++stats.frames_tracked;
+    if (stats.map_loaded && stats.first_relocalized_frame < 0 &&
+        r.state == TrackingState::kRelocalized) {
+      stats.first_relocalized_frame = r.frame_index;
+    }
     if (r.state == TrackingState::kOk || r.state == TrackingState::kRelocalized ||
         r.state == TrackingState::kLost) {
       track_ms.push_back(r.timings.extract_ms + r.timings.track_ms);
@@ -381,6 +407,13 @@ RunStats RunSlam(const RunnerArgs& args) {
   } while (next());
   slam.WaitForMapping();
   if (tty) std::fprintf(stderr, "\n");
+  if (!args.save_map.empty()) {
+    try {
+      slam.SaveMap(args.save_map, "evp-slam-run " + args.dataset);
+    } catch (const MapFileError& e) {
+      throw ConfigError(std::string("--save-map: ") + e.what());
+    }
+  }
 
   const auto traj = slam.Trajectory();
   WriteTum(args.trajectory, traj);
@@ -462,7 +495,7 @@ RunStats RunSlam(const RunnerArgs& args) {
                 "evp-slam-run: %lld frames, %lld tracked (%.1f%%), init at frame %lld, %d keyframes, "
                 "%d map points, %d resets, %lld rejected, track ms median %.1f mean %.1f p95 %.1f, "
                 "mapping ms/keyframe median %.1f (%d timed), %lld loops closed, "
-                "%lld relocalisations, %.1f s wall, %.1f s CPU, "
+                "%lld relocalisations%s, %.1f s wall, %.1f s CPU, "
                 "peak RSS %.0f MiB, %s, %zu poses written",
                 static_cast<long long>(stats.frames), static_cast<long long>(stats.frames_tracked),
                 stats.frames ? 100.0 * stats.frames_tracked / stats.frames : 0.0,
@@ -470,7 +503,11 @@ RunStats RunSlam(const RunnerArgs& args) {
                 stats.resets, static_cast<long long>(rejected), stats.track_ms_median,
                 stats.track_ms_mean, stats.track_ms_p95, stats.mapping_ms_median,
                 stats.mapping_keyframes_timed, static_cast<long long>(stats.loop_closures),
-                static_cast<long long>(stats.relocalizations), stats.wall_s, stats.cpu_s,
+                static_cast<long long>(stats.relocalizations),
+                stats.map_loaded ? (" (loaded map, first at frame " +
+                                    std::to_string(stats.first_relocalized_frame) + ")").c_str()
+                                 : "",
+                stats.wall_s, stats.cpu_s,
                 stats.peak_rss_mb,
                 stats.world_frame.c_str(), traj.size());
   std::cout << line << std::endl;

@@ -26,6 +26,11 @@ struct RunnerArgs {
   /// resident memory, elapsed wall time).
   std::string timeline;
   std::string threading;        ///< overrides the config's threading if set
+  /// Saved map (data/map_file.h) loaded before the first image: the run relocalises in it and
+  /// tracks in its world frame. Optional.
+  std::string load_map;
+  /// Where the map is saved after the run (after mapping has finished). Optional.
+  std::string save_map;
   std::string image_channel = "IMAGE";          ///< lcmlog: the image channel
   std::string telemetry_channel = "TELEMETRY";  ///< lcmlog: the telemetry channel ("" = none)
   int64_t max_frames = -1;      ///< stop after this many images (-1 = all)
@@ -73,6 +78,9 @@ struct RunStats {
   std::vector<double> loop_ms;
   std::map<std::string, int64_t> loop_rejected_by_reason;  ///< "ransac_inliers", "bow_matches", ...
   double loop_keyframe_ms_mean = 0;
+  bool map_loaded = false;          ///< the run started from --load-map
+  /// Index of the first image relocalised in the loaded map, -1 if none (or no map loaded).
+  int64_t first_relocalized_frame = -1;
   int64_t relocalizations = 0;      ///< relocalisations (all candidate sources)
   int64_t relocalizations_bow = 0;  ///< of which from the keyframe database
   int64_t rejected = 0;      ///< images the source skipped or the system rejected
@@ -95,7 +103,8 @@ std::vector<Telemetry> ReadTelemetryFile(const std::string& path);
 /// Writes poses in TUM format (`t tx ty tz qx qy qz qw`, world_from_camera).
 void WriteTum(const std::string& path, const std::vector<TrajectoryEntry>& poses);
 
-/// Runs everything. Throws ConfigError / camera::SourceError on unusable input.
+/// Runs everything. Throws ConfigError / camera::SourceError on unusable input, ConfigError for
+/// a map that cannot be loaded or saved (the message names the file and the defect).
 RunStats RunSlam(const RunnerArgs& args);
 
 /// RunStats as JSON.

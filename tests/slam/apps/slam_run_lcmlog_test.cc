@@ -1,11 +1,13 @@
 // evp-slam-run on an LCM log (--format lcmlog): a rendered flight written as IMAGE (JPEG) and
 // TELEMETRY events with lcm::LogFile, run through the whole runner (RunSlam), the trajectory
 // scored against the rendered truth; bad events are skipped and counted; unusable logs are
-// clear errors.
+// clear errors; --save-map then --load-map on another run relocalises in the same world frame.
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -110,14 +112,14 @@ class SlamRunLcmLogTest : public ::testing::Test {
     delete flight_;
   }
 
-  // Writes frames [0, n) of the flight: TELEMETRY then IMAGE per frame, with `corrupt` extra
-  // bad IMAGE events (a corrupt JPEG and a truncated message) after frame 5, and unrelated
-  // channels in between.
-  static std::string WriteLog(const std::string& name, int n, bool corrupt) {
+  // Writes frames [first, n) of the flight: TELEMETRY then IMAGE per frame, with `corrupt`
+  // extra bad IMAGE events (a corrupt JPEG and a truncated message) after frame 5, and
+  // unrelated channels in between.
+  static std::string WriteLog(const std::string& name, int n, bool corrupt, int first = 0) {
     const std::string path = *dir_ + "/" + name;
     lcm::LogFile log(path, "w");
     EXPECT_TRUE(log.good());
-    for (int i = 0; i < n; ++i) {
+    for (int i = first; i < n; ++i) {
       const int64_t t = flight_->utime_us[i];
       WriteEvent(&log, "TELEMETRY", t, TelemetryMessage(flight_->TelemetryAt(i)));
       WriteRawEvent(&log, "OTHER", t, {1, 2, 3});
@@ -271,6 +273,65 @@ TEST_F(SlamRunLcmLogTest, UnusableLogsAreClearErrors) {
   EXPECT_THROW(RunSlam(a), ConfigError);
 }
 
+TEST_F(SlamRunLcmLogTest, SavesAMapAndRelocalisesInItOnAnotherRun) {
+  RunnerArgs a = Args(WriteLog("map_flight.lcm", 60, false), "map_flight");
+  a.save_map = *dir_ + "/flight.evpmap";
+  const RunStats first = RunSlam(a);
+  EXPECT_FALSE(first.map_loaded);
+  EXPECT_EQ(first.first_relocalized_frame, -1);
+  ASSERT_TRUE(fs::exists(a.save_map));
+  ASSERT_EQ(first.world_frame, "world_metric");
+
+  // Another run over frames 25..59 of the same flight, starting from the saved map.
+  RunnerArgs b = Args(WriteLog("revisit.lcm", 60, false, 25), "revisit");
+  b.load_map = a.save_map;
+  const RunStats second = RunSlam(b);
+  std::printf("second run: first relocalised frame %lld, init frame %lld, %lld/%lld tracked\n",
+              static_cast<long long>(second.first_relocalized_frame),
+              static_cast<long long>(second.init_frame),
+              static_cast<long long>(second.frames_tracked), static_cast<long long>(second.frames));
+  EXPECT_TRUE(second.map_loaded);
+  EXPECT_GE(second.first_relocalized_frame, 0);
+  EXPECT_LE(second.first_relocalized_frame, 2);
+  EXPECT_EQ(second.init_frame, -1) << "a new map was initialised";
+  EXPECT_EQ(second.resets, 0);
+  EXPECT_EQ(second.world_frame, "world_metric");
+  EXPECT_GE(second.frames_tracked, second.frames - 3);
+  // The same world frame: the poses of both runs at the same images agree.
+  const auto p1 = ReadTumPositions(a.trajectory);
+  const auto p2 = ReadTumPositions(b.trajectory);
+  double max_diff_m = 0;
+  int common = 0;
+  for (const auto& [t, p] : p2) {
+    const auto it = p1.find(t);
+    if (it == p1.end()) continue;
+    ++common;
+    max_diff_m = std::max(max_diff_m, (it->second - p).norm());
+  }
+  std::printf("%d common poses, max difference %.3f m\n", common, max_diff_m);
+  EXPECT_GE(common, 30);
+  // Measured 0.052 m: the first run's poses are as its final map places them, the second's as
+  // tracked in the saved map.
+  EXPECT_LT(max_diff_m, 0.10);
+  std::ifstream in(b.stats);
+  std::stringstream json;
+  json << in.rdbuf();
+  EXPECT_NE(json.str().find("\"map_loaded\": true"), std::string::npos) << json.str();
+  EXPECT_NE(json.str().find("\"first_relocalized_frame\": " +
+                            std::to_string(second.first_relocalized_frame)),
+            std::string::npos);
+
+  // A map that cannot be loaded is a configuration error naming the file.
+  RunnerArgs c = b;
+  c.load_map = *dir_ + "/missing.evpmap";
+  try {
+    RunSlam(c);
+    FAIL() << "no error for a missing map";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.evpmap"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SlamRunArgs, ChannelsAndFormat) {
   const char* argv[] = {"evp-slam-run", "--dataset", "x.lcm", "--format", "lcmlog",
                         "--trajectory", "t.txt", "--image-channel", "IMAGE/d2",
@@ -280,6 +341,11 @@ TEST(SlamRunArgs, ChannelsAndFormat) {
   EXPECT_EQ(a.format, "lcmlog");
   EXPECT_EQ(a.image_channel, "IMAGE/d2");
   EXPECT_EQ(a.telemetry_channel, "TELEMETRY/d2");
+  const char* maps[] = {"evp-slam-run", "--dataset", "x", "--trajectory", "t",
+                        "--load-map", "in.evpmap", "--save-map", "out.evpmap"};
+  ASSERT_TRUE(ParseRunnerArgs(9, const_cast<char**>(maps), &a));
+  EXPECT_EQ(a.load_map, "in.evpmap");
+  EXPECT_EQ(a.save_map, "out.evpmap");
   const char* bad[] = {"evp-slam-run", "--dataset", "x", "--trajectory", "t", "--format", "rosbag"};
   EXPECT_THROW(ParseRunnerArgs(7, const_cast<char**>(bad), &a), ConfigError);
 }
