@@ -1,5 +1,5 @@
 // evp-slam's node over memq://: one POSE per image, metric poses with telemetry, bad images
-// counted, mission commands acknowledged.
+// counted, mission commands acknowledged, maps saved and loaded by command and option.
 #include "evp/slam_node/slam_node.h"
 
 #include <gtest/gtest.h>
@@ -7,8 +7,11 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <condition_variable>
+#include <cstdio>
+#include <filesystem>
 #include <mutex>
 #include <thread>
+#include <unistd.h>
 
 #include "evp/node_status_t.hpp"
 #include "evp/render/renderer.h"
@@ -218,6 +221,135 @@ TEST_F(SlamNodeTest, CommandsAreAcknowledged) {
   PublishFrame(0);
   ASSERT_TRUE(sink_.WaitPoses(1));
   EXPECT_EQ(sink_.poses[0].tracking_state, evp::pose_t::STATE_DISABLED);
+}
+
+evp::mission_cmd_t MapCommand(int64_t id, int8_t type, const std::string& path) {
+  evp::mission_cmd_t c{};
+  c.header.utime = id;
+  c.command_id = id;
+  c.type = type;
+  c.map_path = path;
+  return c;
+}
+
+TEST_F(SlamNodeTest, SavesAndLoadsMapsByCommandAndKeepsTheMapOnFailures) {
+  const std::string dir = ::testing::TempDir() + "/evp_slam_node_maps_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/node.evpmap";
+  StartNode();
+  const int mapped = 60;
+  for (int i = 0; i < mapped; ++i) {
+    PublishFrame(i);
+    ASSERT_TRUE(sink_.WaitPoses(static_cast<std::size_t>(i + 1)));
+  }
+  evp::cmd_ack_t ack;
+  bus_->Publish(channels::kMissionCmd, MapCommand(20, evp::mission_cmd_t::TYPE_SAVE_MAP, path));
+  ASSERT_TRUE(sink_.WaitAck(20, &ack));
+  EXPECT_TRUE(ack.accepted) << ack.reason;
+  EXPECT_TRUE(std::filesystem::exists(path));
+  // Refused, counted, the running map kept: an empty path, a missing file, a directory.
+  bus_->Publish(channels::kMissionCmd, MapCommand(21, evp::mission_cmd_t::TYPE_SAVE_MAP, ""));
+  ASSERT_TRUE(sink_.WaitAck(21, &ack));
+  EXPECT_FALSE(ack.accepted);
+  bus_->Publish(channels::kMissionCmd,
+                MapCommand(22, evp::mission_cmd_t::TYPE_LOAD_MAP, dir + "/missing.evpmap"));
+  ASSERT_TRUE(sink_.WaitAck(22, &ack));
+  EXPECT_FALSE(ack.accepted);
+  EXPECT_NE(ack.reason.find("missing.evpmap"), std::string::npos) << ack.reason;
+  bus_->Publish(channels::kMissionCmd, MapCommand(23, evp::mission_cmd_t::TYPE_LOAD_MAP, dir));
+  ASSERT_TRUE(sink_.WaitAck(23, &ack));
+  EXPECT_FALSE(ack.accepted);
+  EXPECT_EQ(node_->counters().Get("map_saved"), 1);
+  EXPECT_EQ(node_->counters().Get("map_save_failed"), 1);
+  EXPECT_EQ(node_->counters().Get("map_load_failed"), 2);
+  int32_t counter = 0;
+  {
+    std::lock_guard<std::mutex> lock(sink_.mutex);
+    counter = sink_.poses.back().reset_counter;
+  }
+  for (int i = mapped; i < mapped + 5; ++i) {
+    PublishFrame(i);
+    ASSERT_TRUE(sink_.WaitPoses(static_cast<std::size_t>(i + 1)));
+  }
+  {
+    std::lock_guard<std::mutex> lock(sink_.mutex);
+    for (int i = mapped; i < mapped + 5; ++i) {
+      EXPECT_EQ(sink_.poses[i].tracking_state, evp::pose_t::STATE_OK) << i;
+      EXPECT_EQ(sink_.poses[i].reset_counter, counter) << i;
+    }
+  }
+  // LOAD_MAP of the saved file (twice: a retransmission is answered, not loaded again), then
+  // ground from the start of the flight: relocalised in the saved world frame.
+  bus_->Publish(channels::kMissionCmd, MapCommand(24, evp::mission_cmd_t::TYPE_LOAD_MAP, path));
+  ASSERT_TRUE(sink_.WaitAck(24, &ack));
+  EXPECT_TRUE(ack.accepted) << ack.reason;
+  bus_->Publish(channels::kMissionCmd, MapCommand(24, evp::mission_cmd_t::TYPE_LOAD_MAP, path));
+  for (int k = 0; k < 100 && node_->counters().Get("map_loaded") == 0; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const int first = mapped + 5;
+  for (int k = 0; k < 10; ++k) {
+    // Images of frames 10..19 at later times.
+    evp::telemetry_t t{};
+    t.header.utime = Utime(first + k);
+    t.header.frame_id = "body";
+    t.attitude_wxyz[0] = 1.0;
+    t.range_valid = true;
+    t.range_m = 10.0;
+    t.baro_altitude_m = 10.0;
+    bus_->Publish(channels::kTelemetry, t);
+    render::RenderRequest req;
+    req.world_from_camera = CameraPose(10 + k);
+    req.frame_index = static_cast<uint64_t>(10 + k);
+    const cv::Mat img = renderer_->Render(req);
+    evp::image_t m{};
+    m.header.seq = first + k;
+    m.header.utime = Utime(first + k);
+    m.header.frame_id = "camera";
+    m.width = img.cols;
+    m.height = img.rows;
+    m.pixel_format = evp::image_t::PIXEL_GRAY8;
+    m.compression = evp::image_t::COMPRESSION_JPEG;
+    std::vector<uchar> jpeg;
+    cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 90});
+    m.data.assign(jpeg.begin(), jpeg.end());
+    m.size = static_cast<int32_t>(m.data.size());
+    bus_->Publish(channels::kImage, m);
+    ASSERT_TRUE(sink_.WaitPoses(static_cast<std::size_t>(first + k + 1)));
+  }
+  EXPECT_EQ(node_->counters().Get("map_loaded"), 1);
+  std::lock_guard<std::mutex> lock(sink_.mutex);
+  int relocalized_at = -1;
+  double worst_m = 0;
+  for (int k = 0; k < 10; ++k) {
+    const evp::pose_t& p = sink_.poses[first + k];
+    EXPECT_GT(p.reset_counter, counter);
+    if (p.tracking_state == evp::pose_t::STATE_LOST) continue;
+    if (relocalized_at < 0) relocalized_at = k;
+    EXPECT_EQ(p.frame_convention, evp::pose_t::FRAME_WORLD_METRIC);
+    const Eigen::Vector3d est(p.position_m[0], p.position_m[1], p.position_m[2]);
+    const Eigen::Vector3d truth = CameraPose(10 + k).translation() - CameraPose(0).translation();
+    worst_m = std::max(worst_m, (est - truth).norm());
+  }
+  std::printf("LOAD_MAP: relocalised at image %d, worst position error %.3f m\n", relocalized_at,
+              worst_m);
+  EXPECT_GE(relocalized_at, 0);
+  EXPECT_LE(relocalized_at, 2);
+  // Measured 0.058 m (the origin is the first keyframe's camera, which may be a frame after 0).
+  EXPECT_LT(worst_m, 0.15);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_F(SlamNodeTest, AMissingStartUpMapIsCountedAndANewMapIsBuilt) {
+  options_.load_map_path = ::testing::TempDir() + "/evp_no_such_map.evpmap";
+  StartNode();
+  EXPECT_EQ(node_->counters().Get("map_load_failed"), 1);
+  for (int i = 0; i < 30; ++i) {
+    PublishFrame(i);
+    ASSERT_TRUE(sink_.WaitPoses(static_cast<std::size_t>(i + 1)));
+  }
+  std::lock_guard<std::mutex> lock(sink_.mutex);
+  EXPECT_EQ(sink_.poses.back().tracking_state, evp::pose_t::STATE_OK);
 }
 
 TEST(ImageDecode, RawStrideAndBadPayloads) {

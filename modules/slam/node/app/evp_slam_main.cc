@@ -17,6 +17,8 @@ constexpr const char* kUsage = R"(usage: evp-slam [options]
   --vehicle-id ID    serve vehicle ID (channels IMAGE/ID, POSE/ID, ...)
   --lcm-url URL      LCM URL (default $LCM_DEFAULT_URL or udpm default)
   --disabled         start with position estimation off (MISSION_CMD enables it)
+  --load-map FILE    start from a saved map and relocalise in it (load_map_path)
+  --save-map-on-exit FILE  save the map when stopped (save_map_on_exit_path)
   --log-level L      trace|debug|info|warn|error
   --print-config     print the effective configuration and exit
 )";
@@ -29,6 +31,8 @@ int main(int argc, char** argv) {
   cli.Value("--vehicle-id", "transport.vehicle_id");
   cli.Value("--lcm-url", "transport.lcm_url");
   cli.Switch("--disabled", "start_enabled", false);
+  cli.Value("--load-map", "load_map_path");
+  cli.Value("--save-map-on-exit", "save_map_on_exit_path");
   try {
     if (cli.Parse(argc, argv) == evp::CommandLine::kHelp) return 0;
     evp::InitLogging("evp-slam", cli.log_level());

@@ -144,6 +144,10 @@ SlamNode::SlamNode(const SlamNodeOptions& options, const slam::SlamOptions& slam
       commands_(64, OverflowPolicy::kDropOldest),
       reset_counter_base_(ResetCounterBase(options, WallTimeUs())) {
   slam_->SetEnabled(options.start_enabled);
+  if (!options.load_map_path.empty()) {
+    std::string why;
+    LoadMap(options.load_map_path, &why);  // a failure is reported; the node starts a new map
+  }
   bus_->Subscribe<evp::image_t>(channels::kImage,
                                 [this](const evp::image_t& m, const transport::RxInfo&) { OnImage(m); },
                                 /*queue_capacity=*/8);
@@ -174,6 +178,8 @@ void SlamNode::OnCommand(const evp::mission_cmd_t& cmd) {
     case evp::mission_cmd_t::TYPE_ENABLE_ESTIMATION:
     case evp::mission_cmd_t::TYPE_DISABLE_ESTIMATION:
     case evp::mission_cmd_t::TYPE_RESET_SLAM:
+    case evp::mission_cmd_t::TYPE_SAVE_MAP:
+    case evp::mission_cmd_t::TYPE_LOAD_MAP:
       break;
     default:
       return;  // flight commands
@@ -216,10 +222,66 @@ void SlamNode::HandleCommand(const evp::mission_cmd_t& cmd) {
       status_.Ack(cmd.command_id, true, "");
       status_.Event(evp::node_status_t::LEVEL_OK, "map reset by command");
       break;
+    case evp::mission_cmd_t::TYPE_SAVE_MAP:
+    case evp::mission_cmd_t::TYPE_LOAD_MAP:
+      HandleMapCommand(cmd);
+      break;
     default:
       break;
   }
   status_.Publish();  // acknowledge at once
+}
+
+void SlamNode::HandleMapCommand(const evp::mission_cmd_t& cmd) {
+  // evp-mission retransmits with the same command_id until acknowledged: answer again, do not
+  // load (or save) a second time.
+  if (cmd.command_id > 0 && cmd.command_id == last_map_command_id_) {
+    status_.Ack(cmd.command_id, last_map_command_ok_, last_map_command_reason_);
+    return;
+  }
+  const bool save = cmd.type == evp::mission_cmd_t::TYPE_SAVE_MAP;
+  std::string why;
+  bool ok = false;
+  if (cmd.map_path.empty()) {
+    why = "map_path is empty";
+    status_.counters().Add(save ? "map_save_failed" : "map_load_failed");
+  } else {
+    ok = save ? SaveMap(cmd.map_path, &why) : LoadMap(cmd.map_path, &why);
+  }
+  last_map_command_id_ = cmd.command_id;
+  last_map_command_ok_ = ok;
+  last_map_command_reason_ = ok ? "" : why;
+  status_.Ack(cmd.command_id, ok, last_map_command_reason_);
+}
+
+bool SlamNode::SaveMap(const std::string& path, std::string* why) {
+  try {
+    slam_->SaveMap(path, options_.node_name);
+  } catch (const std::exception& e) {  // MapFileError, or anything the file system threw
+    *why = e.what();
+    status_.counters().Add("map_save_failed");
+    spdlog::error("cannot save the map: {}", *why);
+    status_.Event(evp::node_status_t::LEVEL_WARN, "map not saved: " + *why);
+    return false;
+  }
+  status_.counters().Add("map_saved");
+  status_.Event(evp::node_status_t::LEVEL_OK, "map saved to " + path);
+  return true;
+}
+
+bool SlamNode::LoadMap(const std::string& path, std::string* why) {
+  try {
+    slam_->LoadMap(path);
+  } catch (const std::exception& e) {  // the running map is kept
+    *why = e.what();
+    status_.counters().Add("map_load_failed");
+    spdlog::error("cannot load the map: {}", *why);
+    status_.Event(evp::node_status_t::LEVEL_WARN, "map not loaded: " + *why);
+    return false;
+  }
+  status_.counters().Add("map_loaded");
+  status_.Event(evp::node_status_t::LEVEL_OK, "map loaded from " + path + ", relocalising");
+  return true;
 }
 
 void SlamNode::ProcessImage(const QueuedImage& item) {
@@ -344,6 +406,10 @@ void SlamNode::Run(const StopToken& stop) {
   bus_->SpinUntil(stop);
   images_.Close();
   tracker.join();
+  if (!options_.save_map_on_exit_path.empty()) {
+    std::string why;
+    SaveMap(options_.save_map_on_exit_path, &why);  // a failure is logged and counted
+  }
   status_.Publish();
   spdlog::info("stopped: {} images received, {} poses published, {} dropped, {} rejected",
                status_.counters().Get("images_received"),

@@ -14,8 +14,13 @@
 ///
 /// MISSION_CMD handled here (each acknowledged in STATUS, accepted or refused with a reason):
 /// CONFIGURE with has_slam and/or has_camera (SLAM and camera parameters; the map is reset),
-/// ENABLE_ESTIMATION / DISABLE_ESTIMATION, RESET_SLAM. Other types are the drone's business and
-/// are ignored.
+/// ENABLE_ESTIMATION / DISABLE_ESTIMATION, RESET_SLAM, SAVE_MAP / LOAD_MAP (map_path; a
+/// failure is refused with the reason, counted as map_save_failed / map_load_failed, and the
+/// running map is kept). Other types are the drone's business and are ignored.
+///
+/// Saved maps: `load_map_path` is loaded before the first image (a failure is logged, counted
+/// and reported as an event; the node then builds a new map); `save_map_on_exit_path` is
+/// written when Run() stops.
 
 #include <cstdint>
 #include <memory>
@@ -57,6 +62,10 @@ struct SlamNodeOptions {
   /// and the drone re-aligns its visual frame (true as long as the old process reset fewer
   /// times than the seconds between the two starts); "zero" = count from 0.
   std::string reset_counter_base = "start_time";
+  /// Saved map (evp-slam-run --save-map, SAVE_MAP) loaded at start-up; "" = start a new map.
+  std::string load_map_path = "";
+  /// Where the map is saved when the node stops (SIGINT); "" = not saved.
+  std::string save_map_on_exit_path = "";
   transport::TransportOptions transport;
 
   template <class V>
@@ -70,6 +79,8 @@ struct SlamNodeOptions {
     v("status_period_s", status_period_s, "s");
     v("node_name", node_name, "");
     v("reset_counter_base", reset_counter_base, "start_time | zero");
+    v("load_map_path", load_map_path, "path, \"\" = none");
+    v("save_map_on_exit_path", save_map_on_exit_path, "path, \"\" = none");
     v("transport", transport, "");
   }
   void Check() const;
@@ -112,6 +123,13 @@ class SlamNode {
   void OnCommand(const evp::mission_cmd_t& cmd);
   void TrackLoop(const StopToken& stop);
   void HandleCommand(const evp::mission_cmd_t& cmd);
+  /// SAVE_MAP / LOAD_MAP: acknowledged, counted, reported; never throws.
+  void HandleMapCommand(const evp::mission_cmd_t& cmd);
+  /// Saves the map to `path`; false (logged, counted, event) on failure. Any thread.
+  bool SaveMap(const std::string& path, std::string* why);
+  /// Loads the map at `path`; false (logged, counted, event) on failure. Tracking thread, or
+  /// before Run().
+  bool LoadMap(const std::string& path, std::string* why);
   void ProcessImage(const QueuedImage& item);
   void PublishMap();
 
@@ -129,6 +147,10 @@ class SlamNode {
   int64_t last_map_us_ = 0;
   int64_t images_received_ = 0;  // LCM thread
   double last_mapping_ms_ = 0;
+  // The last SAVE_MAP / LOAD_MAP and its answer (tracking thread), for retransmissions.
+  int64_t last_map_command_id_ = 0;
+  bool last_map_command_ok_ = false;
+  std::string last_map_command_reason_;
 };
 
 }  // namespace evp::slam_node
