@@ -47,6 +47,9 @@ TEST(FlightApps, MissionCommandsOverMulticastAndCleanStop) {
   std::string out;
   // Nobody listening: no acknowledgement.
   EXPECT_EQ(Mission("start --timeout 0.5", &out), 2) << out;
+  // The SLAM's map commands need the map's path.
+  EXPECT_EQ(Mission("save-map", &out), 3) << out;
+  EXPECT_EQ(Mission("load-map /tmp/m.evpmap --pose-timeout 1", &out), 3) << out;
 
   const std::string log = ::testing::TempDir() + "/evp_flight_out.txt";
   const pid_t pid = fork();
@@ -63,6 +66,8 @@ TEST(FlightApps, MissionCommandsOverMulticastAndCleanStop) {
   EXPECT_NE(out.find("refused by evp-flight: start while not configured"), std::string::npos) << out;
   EXPECT_EQ(Mission("resume", &out), 1) << out;
   EXPECT_NE(out.find("resume without a paused mission"), std::string::npos) << out;
+  // Map commands are evp-slam's: the drone does not answer them (nor refuses them).
+  EXPECT_EQ(Mission("load-map /tmp/m.evpmap --from evp-flight --timeout 0.5", &out), 2) << out;
 
   const std::string bad = ::testing::TempDir() + "/bad_mission.yaml";
   std::ofstream(bad) << "pattern: circle\ncircle_radius: 2\n";

@@ -68,6 +68,8 @@ TEST(Mission, RefusalsOnTheGround) {
   EXPECT_EQ(sim.state(), MissionState::kIdle);
   // Not for the flight: no acknowledgement at all.
   EXPECT_FALSE(sim.HandleCommand(Cmd(12, kCmdResetSlam)).has_value());
+  EXPECT_FALSE(sim.HandleCommand(Cmd(14, kCmdSaveMap)).has_value());
+  EXPECT_FALSE(sim.HandleCommand(Cmd(15, kCmdLoadMap)).has_value());
   EXPECT_FALSE(sim.HandleCommand(Cmd(13, kCmdConfigure)).has_value());
 }
 

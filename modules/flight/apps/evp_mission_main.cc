@@ -16,7 +16,10 @@ namespace {
 
 constexpr const char* kUsage = R"(usage: evp-mission [options] COMMAND [MISSION.yaml]
 COMMAND: configure MISSION.yaml | start | stop | resume | enable-estimation |
-         disable-estimation | reset-slam | return | land | wait STATE
+         disable-estimation | reset-slam | return | land | save-map PATH |
+         load-map PATH | wait STATE
+  save-map PATH        evp-slam saves its map to PATH (on the SLAM's host)
+  load-map PATH        evp-slam replaces its map by the saved one at PATH and relocalises in it
   wait STATE           sends nothing: waits until TELEMETRY reports the mission state STATE
                        (idle|configured|taking-off|flying|paused|returning|landing|landed|
                        failsafe); exit 0 when reached, 2 on timeout (--timeout)
@@ -26,8 +29,8 @@ COMMAND: configure MISSION.yaml | start | stop | resume | enable-estimation |
   --pose-timeout S     configure: also send link settings (pose timeout, seconds)
   --telemetry-rate HZ  configure: link telemetry rate (with --pose-timeout; 0 = unchanged)
   --max-image-rate HZ  configure: link image rate (with --pose-timeout; 0 = camera fps)
-  --from NODE          whose acknowledgement to wait for (default evp-flight; reset-slam:
-                       evp-slam; "any" = the first node that answers)
+  --from NODE          whose acknowledgement to wait for (default evp-flight; reset-slam,
+                       save-map, load-map: evp-slam; "any" = the first node that answers)
   --timeout S          give up after S seconds (default 5)
   --retry S            retransmit every S seconds with the same command_id (default 0.5)
   --lcm-url URL        LCM URL (default $LCM_DEFAULT_URL)
@@ -189,12 +192,19 @@ int main(int argc, char** argv) {
       detail::Reader r(LoadYamlFile(mission_file), "");
       mission.Fields(r);
       r.Finish();
+    } else if (type == evp::mission_cmd_t::TYPE_SAVE_MAP ||
+               type == evp::mission_cmd_t::TYPE_LOAD_MAP) {
+      if (mission_file.empty()) throw ConfigError(command + " needs the map file's path");
+      if (link) throw ConfigError("link settings only with configure");
     } else if (!mission_file.empty()) {
       throw ConfigError(command + " takes no file");
     } else if (link) {
       throw ConfigError("link settings only with configure");
     }
-    if (from.empty()) from = type == evp::mission_cmd_t::TYPE_RESET_SLAM ? "evp-slam" : "evp-flight";
+    const bool slam_command = type == evp::mission_cmd_t::TYPE_RESET_SLAM ||
+                              type == evp::mission_cmd_t::TYPE_SAVE_MAP ||
+                              type == evp::mission_cmd_t::TYPE_LOAD_MAP;
+    if (from.empty()) from = slam_command ? "evp-slam" : "evp-flight";
     EVP_CONFIG_CHECK(timeout_s > 0 && retry_s > 0, "--timeout and --retry must be > 0");
     InitLogging("evp-mission", "warn");
   } catch (const ConfigError& e) {
@@ -212,8 +222,11 @@ int main(int argc, char** argv) {
   flight::MissionClient client(bus.get());
   const int64_t id = WallTimeUs();  // unique per sender, > 0
   const bool configure = type == evp::mission_cmd_t::TYPE_CONFIGURE;
-  const evp::mission_cmd_t cmd = flight::MakeCommand(id, type, configure ? &mission : nullptr,
-                                                     configure && link ? &*link : nullptr, id);
+  evp::mission_cmd_t cmd = flight::MakeCommand(id, type, configure ? &mission : nullptr,
+                                               configure && link ? &*link : nullptr, id);
+  if (type == evp::mission_cmd_t::TYPE_SAVE_MAP || type == evp::mission_cmd_t::TYPE_LOAD_MAP) {
+    cmd.map_path = mission_file;
+  }
   const flight::AckResult r = client.SendAndWait(cmd, from, timeout_s, retry_s, stop);
   switch (r.status) {
     case flight::AckResult::kAccepted:

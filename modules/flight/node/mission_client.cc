@@ -17,6 +17,8 @@ std::optional<int> CommandTypeFromName(const std::string& name) {
   if (name == "reset-slam") return evp::mission_cmd_t::TYPE_RESET_SLAM;
   if (name == "return") return evp::mission_cmd_t::TYPE_RETURN;
   if (name == "land") return evp::mission_cmd_t::TYPE_LAND;
+  if (name == "save-map") return evp::mission_cmd_t::TYPE_SAVE_MAP;
+  if (name == "load-map") return evp::mission_cmd_t::TYPE_LOAD_MAP;
   return std::nullopt;
 }
 

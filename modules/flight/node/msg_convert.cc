@@ -12,6 +12,8 @@ static_assert(static_cast<int>(PositionSource::kNone) == evp::telemetry_t::SOURC
 static_assert(kCmdLand == evp::mission_cmd_t::TYPE_LAND);
 static_assert(kCmdConfigure == evp::mission_cmd_t::TYPE_CONFIGURE);
 static_assert(kCmdResetSlam == evp::mission_cmd_t::TYPE_RESET_SLAM);
+static_assert(kCmdSaveMap == evp::mission_cmd_t::TYPE_SAVE_MAP);
+static_assert(kCmdLoadMap == evp::mission_cmd_t::TYPE_LOAD_MAP);
 static_assert(GpsFix::kDenied == evp::telemetry_t::GPS_DENIED);
 static_assert(GpsFix::k3d == evp::telemetry_t::GPS_3D);
 

@@ -409,7 +409,9 @@ void FlightSim::UpdateMission() {
 }
 
 std::optional<CommandAck> FlightSim::HandleCommand(const MissionCommand& cmd) {
-  if (cmd.type == kCmdResetSlam) return std::nullopt;
+  if (cmd.type == kCmdResetSlam || cmd.type == kCmdSaveMap || cmd.type == kCmdLoadMap) {
+    return std::nullopt;  // the SLAM's commands: evp-slam answers them
+  }
   if (cmd.type == kCmdConfigure && !cmd.has_mission && !cmd.has_link) return std::nullopt;
   if (cmd.id > 0) {
     auto it = acks_by_id_.find(cmd.id);

@@ -458,6 +458,10 @@ const char* CommandTypeName(int type) {
       return "RETURN";
     case evp::mission_cmd_t::TYPE_LAND:
       return "LAND";
+    case evp::mission_cmd_t::TYPE_SAVE_MAP:
+      return "SAVE_MAP";
+    case evp::mission_cmd_t::TYPE_LOAD_MAP:
+      return "LOAD_MAP";
     default:
       return "?";
   }

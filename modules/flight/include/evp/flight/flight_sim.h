@@ -144,6 +144,7 @@ const char* ToString(MissionState s);
 enum CommandType : int {
   kCmdConfigure = 1, kCmdStart = 2, kCmdStop = 3, kCmdResume = 4, kCmdEnableEstimation = 5,
   kCmdDisableEstimation = 6, kCmdResetSlam = 7, kCmdReturn = 8, kCmdLand = 9,
+  kCmdSaveMap = 10, kCmdLoadMap = 11,  ///< SLAM commands, like kCmdResetSlam: not the flight's
 };
 
 /// Link settings (link_config_t).
