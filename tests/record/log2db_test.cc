@@ -88,6 +88,7 @@ TEST(Log2Db, RowCountsAndDecodedColumns) {
   EXPECT_EQ(One(db, "SELECT baro_altitude_m FROM telemetry LIMIT 1"), "12.5");
   EXPECT_EQ(One(db, "SELECT acks FROM telemetry LIMIT 1"), "[{\"command_id\":7,\"accepted\":true,\"reason\":\"\"}]");
   EXPECT_EQ(One(db, "SELECT camera_width FROM mission_cmd"), "320");
+  EXPECT_EQ(One(db, "SELECT map_path FROM mission_cmd"), "/maps/field.evpmap");
   EXPECT_NE(One(db, "SELECT mission_waypoints FROM mission_cmd").find("\"position_m\":[4,0,0]"), std::string::npos);
   EXPECT_EQ(One(db, "SELECT counters FROM node_status"), "[{\"name\":\"tx.IMAGE.ok\",\"value\":40}]");
   EXPECT_EQ(One(db, "SELECT unknown FROM channels WHERE channel = 'SOMETHING_ELSE'"), std::to_string(f.unknown));

@@ -110,6 +110,7 @@ inline FixtureLog WriteFixtureLog(const std::string& path, int images = 40) {
   cmd.header.utime = t0 + 1000;
   cmd.command_id = 3;
   cmd.type = evp::mission_cmd_t::TYPE_CONFIGURE;
+  cmd.map_path = "/maps/field.evpmap";  // a LOAD_MAP's field, exported as any other
   cmd.has_camera = true;
   cmd.camera.width = 320;
   cmd.camera.height = 190;

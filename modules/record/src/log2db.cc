@@ -194,6 +194,7 @@ void Columns(const evp::mission_cmd_t& m, Row& r, const Log2DbOptions&) {
   r.Real("link_max_image_rate_hz", m.link.max_image_rate_hz);
   r.Real("link_pose_timeout_s", m.link.pose_timeout_s);
   r.Real("link_telemetry_rate_hz", m.link.telemetry_rate_hz);
+  r.Text("map_path", m.map_path);
 }
 
 void Columns(const evp::body_state_t& m, Row& r, const Log2DbOptions&) {
