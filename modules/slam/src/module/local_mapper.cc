@@ -43,7 +43,7 @@ BundleProblem MakeBundleProblem(const Map& map, const std::vector<KeyFrameId>& f
     const KeyFrame* kf = map.keyframe(id);
     if (!kf || kf_index.count(id)) return;
     kf_index[id] = static_cast<int>(p.keyframes.size());
-    p.keyframes.push_back({id.value, kf->cam_from_world, is_fixed || id == map.root()});
+    p.keyframes.push_back({id.value, kf->cam_from_world, is_fixed || id == map.root(), kf->gravity});
     p.intrinsics = kf->features->intrinsics();
   };
   for (KeyFrameId id : free) add_kf(id, false);

@@ -111,7 +111,8 @@ int Tracker::OptimizeFramePose(Frame* frame, bool drop_outliers) {
                    f.scales().inv_sigma2[kp.octave]});
     index.push_back(i);
   }
-  const auto res = OptimizePose(options_.pose, f.intrinsics(), *frame->cam_from_world, obs);
+  const auto res = OptimizePose(options_.pose, f.intrinsics(), *frame->cam_from_world, obs,
+                                nullptr, frame->gravity ? &*frame->gravity : nullptr);
   if (!res) return 0;
   frame->cam_from_world = Orthonormalized(res->cam_from_world);
   int inliers = 0;
@@ -411,6 +412,7 @@ KeyFrameId Tracker::InsertKeyFrame(Frame* frame) {
   kf->utime_us = frame->utime_us;
   kf->features = frame->features;
   kf->cam_from_world = Orthonormalized(*frame->cam_from_world);
+  kf->gravity = frame->gravity;
   kf->points.assign(frame->size(), MapPointId());
   const KeyFrameId id = map_->AddKeyFrame(std::move(kf));
   for (int i = 0; i < frame->size(); ++i) {

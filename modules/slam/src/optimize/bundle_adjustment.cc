@@ -50,6 +50,7 @@ bool Valid(const BundleProblem& p) {
   }
   for (const auto& kf : p.keyframes) {
     if (!kf.cam_from_world.matrix().allFinite()) return false;
+    if (kf.gravity && !(kf.gravity->down_in_cam.allFinite() && kf.gravity->sigma_rad > 0)) return false;
   }
   for (const auto& pt : p.points) {
     if (!pt.point_in_world.allFinite()) return false;
@@ -115,6 +116,11 @@ int Solve(const BundleAdjustmentOptions& options, const BundleProblem& p,
     ++num_residuals;
   }
   if (num_residuals == 0) return 0;
+  for (size_t k = 0; k < p.keyframes.size(); ++k) {
+    if (keyframe_fixed[k] || !p.keyframes[k].gravity || !problem.HasParameterBlock(s->q[k].data()))
+      continue;
+    problem.AddResidualBlock(NewGravityPriorCost(*p.keyframes[k].gravity), nullptr, s->q[k].data());
+  }
   int free_keyframes = 0;
   for (size_t k = 0; k < p.keyframes.size(); ++k) {
     if (!problem.HasParameterBlock(s->q[k].data())) continue;

@@ -34,11 +34,12 @@ double RobustCost(double chi2, bool robust, double delta) {
   return r <= delta ? chi2 : 2.0 * delta * r - delta * delta;
 }
 
-// Total (robust) cost of the active observations; +inf if one is behind the camera.
+// Total (robust) cost of the active observations plus the gravity prior's; +inf if an active
+// observation is behind the camera.
 double TotalCost(const PinholeIntrinsics& k, const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
                  const std::vector<PoseObservation>& obs, const std::vector<bool>& active,
-                 bool robust, double delta) {
-  double cost = 0.0;
+                 bool robust, double delta, const GravityPrior* gravity) {
+  double cost = gravity ? GravityResidual(r, *gravity).squaredNorm() : 0.0;
   Eigen::Vector3d p;
   Eigen::Vector2d e;
   for (size_t i = 0; i < obs.size(); ++i) {
@@ -52,9 +53,9 @@ double TotalCost(const PinholeIntrinsics& k, const Eigen::Matrix3d& r, const Eig
 // Levenberg-Marquardt on (R, t) with the left update R <- Exp(w) R, t <- Exp(w) t + v.
 void MinimizeRound(const PinholeIntrinsics& k, const std::vector<PoseObservation>& obs,
                    const std::vector<bool>& active, bool robust, double delta, int iterations,
-                   Eigen::Matrix3d* r, Eigen::Vector3d* t) {
+                   const GravityPrior* gravity, Eigen::Matrix3d* r, Eigen::Vector3d* t) {
   double lambda = 1e-6;
-  double cost = TotalCost(k, *r, *t, obs, active, robust, delta);
+  double cost = TotalCost(k, *r, *t, obs, active, robust, delta, gravity);
   for (int it = 0; it < iterations; ++it) {
     Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
@@ -76,6 +77,11 @@ void MinimizeRound(const PinholeIntrinsics& k, const std::vector<PoseObservation
       h.noalias() += w * j.transpose() * j;
       b.noalias() += w * j.transpose() * e;
     }
+    if (gravity) {  // rotation only
+      const Eigen::Matrix3d jg = GravityResidualJacobian(*r, *gravity);
+      h.topLeftCorner<3, 3>().noalias() += jg.transpose() * jg;
+      b.head<3>().noalias() += jg.transpose() * GravityResidual(*r, *gravity);
+    }
     bool accepted = false;
     for (int attempt = 0; attempt < 6 && !accepted; ++attempt) {
       Eigen::Matrix<double, 6, 6> hd = h;
@@ -85,7 +91,7 @@ void MinimizeRound(const PinholeIntrinsics& k, const std::vector<PoseObservation
       const Eigen::Matrix3d dr = ExpSo3(step.head<3>());
       const Eigen::Matrix3d r_new = dr * *r;
       const Eigen::Vector3d t_new = dr * *t + step.tail<3>();
-      const double cost_new = TotalCost(k, r_new, t_new, obs, active, robust, delta);
+      const double cost_new = TotalCost(k, r_new, t_new, obs, active, robust, delta, gravity);
       if (cost_new <= cost) {
         *r = r_new;
         *t = t_new;
@@ -108,10 +114,11 @@ std::optional<PoseOptimizationResult> OptimizePose(
     const PoseOptimizerOptions& options, const PinholeIntrinsics& intrinsics,
     const Eigen::Isometry3d& initial_cam_from_world,
     const std::vector<PoseObservation>& observations,
-    const std::vector<bool>* initial_outliers) {
+    const std::vector<bool>* initial_outliers, const GravityPrior* gravity) {
   const size_t n = observations.size();
   if (!initial_cam_from_world.matrix().allFinite() ||
       (initial_outliers && initial_outliers->size() != n) || !(intrinsics.fx > 0) ||
+      (gravity && !(gravity->down_in_cam.allFinite() && gravity->sigma_rad > 0)) ||
       !(intrinsics.fy > 0)) {
     return std::nullopt;
   }
@@ -142,7 +149,7 @@ std::optional<PoseOptimizationResult> OptimizePose(
     }
     const bool robust = round < options.robust_rounds;
     MinimizeRound(intrinsics, observations, active, robust, delta, options.iterations_per_round,
-                  &r, &t);
+                  gravity, &r, &t);
     // Re-classify every observation at the new pose.
     num_inliers = 0;
     Eigen::Vector3d p;

@@ -338,6 +338,7 @@ TrackResult Slam::TrackImage(const cv::Mat& image, int64_t utime_us) {
   r.num_keypoints = features->size();
   const auto t1 = std::chrono::steady_clock::now();
   Frame frame(FrameId(r.frame_index), utime_us, features);
+  if (aligner_->aligned()) frame.gravity = aligner_->GravityPriorAt(utime_us);
   KeyFrameId new_kf;
   {
     std::lock_guard<std::mutex> lock(map_->mutex());
@@ -491,7 +492,14 @@ bool Slam::CreateInitialMap(const InitialTwoView& init, Frame* current) {
     return false;
   }
   map_->Transform(1.0 / median, Eigen::Isometry3d::Identity());
-  if (aligner_->Align(map_.get())) counters_.Add("world.aligned");
+  if (aligner_->Align(map_.get())) {
+    counters_.Add("world.aligned");
+    for (KeyFrameId id : {id1, id2}) {
+      KeyFrame* kf = map_->mutable_keyframe(id);
+      kf->gravity = aligner_->GravityPriorAt(kf->utime_us);
+    }
+    current->gravity = aligner_->GravityPriorAt(current->utime_us);
+  }
   for (MapPointId id : map_->PointIds()) {
     map_->UpdateNormalAndDepth(id);
     mapper_->AddRecent(id);

@@ -19,6 +19,8 @@ void WorldOptions::Check() const {
   EVP_CONFIG_CHECK(drift_min_error >= 0, "world.drift_min_error >= 0");
   EVP_CONFIG_CHECK(max_init_rotation_error_deg >= 0 && max_init_rotation_error_deg < 180,
                    "world.max_init_rotation_error_deg in [0, 180)");
+  EVP_CONFIG_CHECK(attitude_prior_sigma_deg >= 0 && attitude_prior_sigma_deg <= 90,
+                   "world.attitude_prior_sigma_deg in [0, 90]");
   EVP_CONFIG_CHECK(drift_gain > 0 && drift_gain <= 1, "world.drift_gain in (0, 1]");
   EVP_CONFIG_CHECK(drift_min_points >= 3, "world.drift_min_points >= 3");
 }

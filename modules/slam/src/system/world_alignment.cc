@@ -65,6 +65,18 @@ std::optional<Telemetry> WorldAligner::At(int64_t utime_us) const {
   return *best;
 }
 
+std::optional<GravityPrior> WorldAligner::GravityPriorAt(int64_t utime_us) const {
+  if (!options_.use_telemetry || options_.attitude_prior_sigma_deg <= 0) return std::nullopt;
+  const auto t = At(utime_us);
+  if (!t || !t->attitude_valid) return std::nullopt;
+  const Eigen::Vector3d down_in_body =
+      t->world_from_body.normalized().conjugate() * Eigen::Vector3d(0, 0, -1);
+  GravityPrior prior;
+  prior.down_in_cam = (body_from_camera_.transpose() * down_in_body).normalized();
+  prior.sigma_rad = options_.attitude_prior_sigma_deg * M_PI / 180.0;
+  return prior;
+}
+
 std::optional<double> WorldAligner::HeightAt(int64_t utime_us) const {
   const auto t = At(utime_us);
   if (!t) return std::nullopt;

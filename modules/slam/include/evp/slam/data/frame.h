@@ -10,6 +10,7 @@
 
 #include "evp/slam/data/features.h"
 #include "evp/slam/data/ids.h"
+#include "evp/slam/optimize/gravity_prior.h"
 
 namespace evp::slam {
 
@@ -26,6 +27,8 @@ struct Frame {
   std::optional<Eigen::Isometry3d> cam_from_world;
   /// Keyframe that shares most points with this frame.
   KeyFrameId reference_keyframe;
+  /// Tilt prior from attitude telemetry at utime_us; set only while the map is gravity aligned.
+  std::optional<GravityPrior> gravity;
 
   Frame() = default;
   Frame(FrameId frame_id, int64_t utime, FeaturesPtr f)

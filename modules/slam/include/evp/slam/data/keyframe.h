@@ -5,11 +5,13 @@
 #include <Eigen/Geometry>
 
 #include <map>
+#include <optional>
 #include <set>
 #include <vector>
 
 #include "evp/slam/data/features.h"
 #include "evp/slam/data/ids.h"
+#include "evp/slam/optimize/gravity_prior.h"
 
 namespace evp::slam {
 
@@ -19,6 +21,9 @@ struct KeyFrame {
   int64_t utime_us = 0;
   FeaturesPtr features;
   Eigen::Isometry3d cam_from_world = Eigen::Isometry3d::Identity();
+  /// Tilt prior from attitude telemetry (the frame's), used by bundle adjustment; not saved in
+  /// map files.
+  std::optional<GravityPrior> gravity;
   /// Map point observed by keypoint i (invalid = none).
   std::vector<MapPointId> points;
   /// Covisibility: keyframes sharing at least the minimum number of points, with the count.

@@ -7,10 +7,12 @@
 
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "evp/common/options.h"
 #include "evp/slam/camera/pinhole_intrinsics.h"
+#include "evp/slam/optimize/gravity_prior.h"
 
 namespace evp::slam {
 
@@ -49,6 +51,7 @@ struct BaKeyframe {
   int64_t id = -1;  ///< caller's id (e.g. KeyFrameId::value), carried through
   Eigen::Isometry3d cam_from_world = Eigen::Isometry3d::Identity();
   bool fixed = false;  ///< held constant (ORB-SLAM: covisible keyframes outside the local set)
+  std::optional<GravityPrior> gravity;  ///< tilt prior from attitude telemetry (free keyframes)
 };
 
 /// A point of the problem.

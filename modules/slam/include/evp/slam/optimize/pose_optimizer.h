@@ -11,6 +11,7 @@
 
 #include "evp/common/options.h"
 #include "evp/slam/camera/pinhole_intrinsics.h"
+#include "evp/slam/optimize/gravity_prior.h"
 
 namespace evp::slam {
 
@@ -60,12 +61,13 @@ struct PoseOptimizationResult {
 /// Optimizes `initial_cam_from_world` against `observations`. `initial_outliers` (optional,
 /// same size) excludes observations from the first round, as ORB-SLAM's frame outlier flags do;
 /// every observation is re-classified after each round (outliers may come back). Observations
-/// behind the camera count as outliers. nullopt if fewer than 3 finite observations or a
-/// non-finite initial pose. Pure, any thread. Typical cost: about 1 ms for 500 observations.
+/// behind the camera count as outliers. `gravity` (optional) adds the tilt prior of
+/// gravity_prior.h to every round. nullopt if fewer than 3 finite observations, a non-finite
+/// initial pose or prior. Pure, any thread. Typical cost: about 1 ms for 500 observations.
 std::optional<PoseOptimizationResult> OptimizePose(
     const PoseOptimizerOptions& options, const PinholeIntrinsics& intrinsics,
     const Eigen::Isometry3d& initial_cam_from_world,
     const std::vector<PoseObservation>& observations,
-    const std::vector<bool>* initial_outliers = nullptr);
+    const std::vector<bool>* initial_outliers = nullptr, const GravityPrior* gravity = nullptr);
 
 }  // namespace evp::slam

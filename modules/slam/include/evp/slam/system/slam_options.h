@@ -32,6 +32,10 @@ struct WorldOptions {
   /// telemetry's by more than this is rejected (a wrong two-view solution, e.g. at a pitch-over),
   /// deg; 0 = no check. Needs attitude telemetry at both keyframes' times.
   double max_init_rotation_error_deg = 5.0;
+  /// Once the map is gravity aligned, each frame's and keyframe's tilt is held to the attitude
+  /// telemetry's with this 1-sigma error in pose optimisation and bundle adjustment
+  /// (optimize/gravity_prior.h), deg; 0 = off (vision alone, as ORB-SLAM).
+  double attitude_prior_sigma_deg = 1.0;
 
   template <class V>
   void Fields(V& v) {
@@ -46,6 +50,7 @@ struct WorldOptions {
     v("drift_gain", drift_gain, "");
     v("drift_min_points", drift_min_points, "points");
     v("max_init_rotation_error_deg", max_init_rotation_error_deg, "deg, 0 = off");
+    v("attitude_prior_sigma_deg", attitude_prior_sigma_deg, "deg, 0 = off");
   }
   void Check() const;
 };

@@ -17,6 +17,7 @@
 #include <optional>
 
 #include "evp/slam/data/map.h"
+#include "evp/slam/optimize/gravity_prior.h"
 #include "evp/slam/system/slam_options.h"
 
 namespace evp::slam {
@@ -48,6 +49,10 @@ class WorldAligner {
   std::optional<Telemetry> At(int64_t utime_us) const;
   /// Height of the body above ground at `utime_us`, m, if measurable.
   std::optional<double> HeightAt(int64_t utime_us) const;
+  /// The tilt prior of a camera at `utime_us` (world -z in the camera frame from the attitude
+  /// and body_from_camera, sigma from attitude_prior_sigma_deg); nullopt without attitude there,
+  /// or when the prior is off (attitude_prior_sigma_deg = 0 or use_telemetry false).
+  std::optional<GravityPrior> GravityPriorAt(int64_t utime_us) const;
 
   /// Angle between the camera rotation cam2_from_cam1 (from vision) and the one the attitude
   /// telemetry gives between `utime1_us` and `utime2_us`, degrees; nullopt without attitude
