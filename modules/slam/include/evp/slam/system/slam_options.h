@@ -34,8 +34,11 @@ struct WorldOptions {
   double max_init_rotation_error_deg = 5.0;
   /// Once the map is gravity aligned, each frame's and keyframe's tilt is held to the attitude
   /// telemetry's with this 1-sigma error in pose optimisation and bundle adjustment
-  /// (optimize/gravity_prior.h), deg; 0 = off (vision alone, as ORB-SLAM).
-  double attitude_prior_sigma_deg = 1.0;
+  /// (optimize/gravity_prior.h), deg; 0 = off (vision alone, as ORB-SLAM). Set it to the AHRS's
+  /// roll/pitch accuracy: the simulators' is 0.1-0.2 deg. Rendered paved square, sync, ATE RMSE:
+  /// off 5.58 m (a map tilted up to 78 deg after a reset), 1.0 lost at frame 1005, 0.5 0.180 m,
+  /// 0.3 0.164 m, 0.2 0.119 m.
+  double attitude_prior_sigma_deg = 0.2;
 
   template <class V>
   void Fields(V& v) {
