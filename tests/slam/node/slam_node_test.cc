@@ -105,7 +105,10 @@ class SlamNodeTest : public ::testing::Test {
 
   int64_t Utime(int i) const { return 1'000'000'000 + i * 33'333; }
 
-  void PublishFrame(int i) {
+  // Telemetry and the JPEG image of sequence number / time index `i`, the camera at the pose of
+  // frame `pose_index` (default: `i`).
+  void PublishFrame(int i, int pose_index = -1) {
+    if (pose_index < 0) pose_index = i;
     evp::telemetry_t t{};
     t.header.seq = i;
     t.header.utime = Utime(i);
@@ -116,8 +119,8 @@ class SlamNodeTest : public ::testing::Test {
     t.baro_altitude_m = 10.0;
     bus_->Publish(channels::kTelemetry, t);
     render::RenderRequest req;
-    req.world_from_camera = CameraPose(i);
-    req.frame_index = static_cast<uint64_t>(i);
+    req.world_from_camera = CameraPose(pose_index);
+    req.frame_index = static_cast<uint64_t>(pose_index);
     const cv::Mat img = renderer_->Render(req);
     std::vector<uchar> jpeg;
     cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 90});
@@ -289,32 +292,7 @@ TEST_F(SlamNodeTest, SavesAndLoadsMapsByCommandAndKeepsTheMapOnFailures) {
   }
   const int first = mapped + 5;
   for (int k = 0; k < 10; ++k) {
-    // Images of frames 10..19 at later times.
-    evp::telemetry_t t{};
-    t.header.utime = Utime(first + k);
-    t.header.frame_id = "body";
-    t.attitude_wxyz[0] = 1.0;
-    t.range_valid = true;
-    t.range_m = 10.0;
-    t.baro_altitude_m = 10.0;
-    bus_->Publish(channels::kTelemetry, t);
-    render::RenderRequest req;
-    req.world_from_camera = CameraPose(10 + k);
-    req.frame_index = static_cast<uint64_t>(10 + k);
-    const cv::Mat img = renderer_->Render(req);
-    evp::image_t m{};
-    m.header.seq = first + k;
-    m.header.utime = Utime(first + k);
-    m.header.frame_id = "camera";
-    m.width = img.cols;
-    m.height = img.rows;
-    m.pixel_format = evp::image_t::PIXEL_GRAY8;
-    m.compression = evp::image_t::COMPRESSION_JPEG;
-    std::vector<uchar> jpeg;
-    cv::imencode(".jpg", img, jpeg, {cv::IMWRITE_JPEG_QUALITY, 90});
-    m.data.assign(jpeg.begin(), jpeg.end());
-    m.size = static_cast<int32_t>(m.data.size());
-    bus_->Publish(channels::kImage, m);
+    PublishFrame(first + k, 10 + k);  // the ground of frames 10..19 at later times
     ASSERT_TRUE(sink_.WaitPoses(static_cast<std::size_t>(first + k + 1)));
   }
   EXPECT_EQ(node_->counters().Get("map_loaded"), 1);
