@@ -1,6 +1,9 @@
 // The whole system on 160 real frames of KITTI 07 (../shared/data/kitti07): initialisation,
 // tracking rate, ATE after Sim(3) alignment, tracking time; with local mapping inline (sync,
-// deterministic) and in its own thread (async, what evp-slam runs). Skips when the data is absent.
+// deterministic) and in its own thread (async, what evp-slam runs). The async run hands frames
+// over at the camera rate (times.txt, 10 Hz), as the camera does to evp-slam: fed as fast as they
+// load, the mapper falls 2-3 keyframes behind a car at 1 m per frame and tracking is lost (in CI:
+// 79.9 % tracked, one reset). Skips when the data is absent.
 // EVP_KITTI_DUMP=FILE writes, per tracked frame, the aligned estimate, the truth and the error
 // (columns: utime_us ex ey ez tx ty tz err_m), and EVP_KITTI_SETTINGS=FILE.yaml loads SLAM
 // options on top of the test's, for diagnosis.
@@ -8,11 +11,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <sys/stat.h>
+#include <thread>
 
 #include "ate_util.h"
 #include "evp/common/stats.h"
@@ -39,8 +44,9 @@ struct KittiRun {
   std::size_t poses = 0;
 };
 
-// Runs the 160 frames through a Slam with `threading` and prints the figures.
-KittiRun RunKitti(const std::string& dir, const std::string& threading) {
+// Runs the 160 frames through a Slam with `threading` and prints the figures. With
+// `camera_rate`, frame i is handed over no earlier than times[i] after the first frame.
+KittiRun RunKitti(const std::string& dir, const std::string& threading, bool camera_rate) {
   KittiRun run;
   std::vector<double> times;
   {
@@ -78,12 +84,17 @@ KittiRun RunKitti(const std::string& dir, const std::string& threading) {
   Slam slam(o);
   int tracked_after = 0, after = 0;
   std::vector<double> ms, cpu_ms;
+  const auto start = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < times.size(); ++i) {
     char name[64];
     std::snprintf(name, sizeof(name), "/image_0/%06zu.png", i);
     const cv::Mat img = cv::imread(dir + name, cv::IMREAD_GRAYSCALE);
     EXPECT_FALSE(img.empty()) << name;
     if (img.empty()) return run;
+    if (camera_rate) {
+      std::this_thread::sleep_until(start + std::chrono::microseconds(static_cast<int64_t>(
+                                                (times[i] - times[0]) * 1e6)));
+    }
     const TrackResult r = slam.TrackImage(img, static_cast<int64_t>(times[i] * 1e6 + 0.5));
     EXPECT_TRUE(r.accepted) << r.reject_reason;
     if (r.initialized_now && run.init < 0) run.init = static_cast<int>(i);
@@ -147,7 +158,7 @@ KittiRun RunKitti(const std::string& dir, const std::string& threading) {
 TEST(Kitti07, InitTrackAteAndTime) {
   const std::string dir = KittiDir();
   if (dir.empty()) GTEST_SKIP() << "kitti07 not found (EVP_SHARED_DATA)";
-  const KittiRun run = RunKitti(dir, "sync");
+  const KittiRun run = RunKitti(dir, "sync", /*camera_rate=*/false);
   ASSERT_GE(run.poses, 3u);
   ASSERT_GE(run.init, 0);
   EXPECT_LE(run.init, 20);
@@ -158,12 +169,13 @@ TEST(Kitti07, InitTrackAteAndTime) {
   EXPECT_LE(run.ate_m, 0.004 * run.length_m);
 }
 
-// Production mode: local mapping in its own thread (what evp-slam runs). Keyframe decisions
-// depend on thread timing, so the accuracy bound is a regression bound, wider than sync's.
+// Production mode: local mapping in its own thread (what evp-slam runs), frames at the camera
+// rate. Keyframe decisions depend on thread timing, so the accuracy bound is a regression bound,
+// wider than sync's.
 TEST(Kitti07, AsyncMappingTracksAsWell) {
   const std::string dir = KittiDir();
   if (dir.empty()) GTEST_SKIP() << "kitti07 not found (EVP_SHARED_DATA)";
-  const KittiRun run = RunKitti(dir, "async");
+  const KittiRun run = RunKitti(dir, "async", /*camera_rate=*/true);
   ASSERT_GE(run.poses, 3u);
   ASSERT_GE(run.init, 0);
   EXPECT_LE(run.init, 20);
