@@ -85,9 +85,38 @@ TEST(KeyFrameDecision, MinObservationsRelaxedForTinyMap) {
   EXPECT_EQ(KeyFrameMinObservations(3, o), 3);
 }
 
+TEST(KeyFrameDecision, BaselineRuleWaitsForParallaxUnlessTrackingCollapsesOrOneIsDue) {
+  KeyFrameDecisionOptions o;
+  o.min_baseline_depth_ratio = 0.02;
+  auto in = Base();                 // weak: 150 < 0.9 * 200, mapper idle, min_frames passed
+  in.tracked_inliers = 150;
+  in.baseline_depth_ratio = 0.019;  // not moved enough
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kNone);
+  in.baseline_depth_ratio = 0.021;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kInsert);
+  in.baseline_depth_ratio = 0.0;    // in place, but tracking below collapse_ratio (0.5 * 200)
+  in.tracked_inliers = 99;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kInsert);
+  in.tracked_inliers = 150;         // in place, weak, and max_frames passed: due
+  in.frames_since_keyframe = o.max_frames;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kInsert);
+  o.min_baseline_depth_ratio = 0;   // off: the ORB-SLAM2 rule
+  in.frames_since_keyframe = 3;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kInsert);
+  in.baseline_depth_ratio = std::numeric_limits<double>::infinity();  // unknown counts as moved
+  o.min_baseline_depth_ratio = 0.02;
+  EXPECT_EQ(DecideKeyFrame(in, o), KeyFrameAction::kInsert);
+}
+
 TEST(KeyFrameDecision, OptionsChecked) {
   KeyFrameDecisionOptions o;
   o.reference_ratio = 1.5;
+  EXPECT_THROW(o.Check(), ConfigError);
+  o = KeyFrameDecisionOptions();
+  o.min_baseline_depth_ratio = -0.01;
+  EXPECT_THROW(o.Check(), ConfigError);
+  o = KeyFrameDecisionOptions();
+  o.collapse_ratio = 0.95;  // above reference_ratio (0.9)
   EXPECT_THROW(o.Check(), ConfigError);
 }
 

@@ -8,7 +8,10 @@ KeyFrameAction DecideKeyFrame(const KeyFrameDecisionInput& in, const KeyFrameDec
     return KeyFrameAction::kNone;
   }
   const bool due = in.frames_since_keyframe >= o.max_frames;
-  const bool idle_and_allowed = in.frames_since_keyframe >= o.min_frames && in.mapping_idle;
+  const bool moved = in.baseline_depth_ratio >= o.min_baseline_depth_ratio;
+  const bool collapsing = in.tracked_inliers < o.collapse_ratio * in.reference_points;
+  const bool idle_and_allowed =
+      in.frames_since_keyframe >= o.min_frames && in.mapping_idle && (moved || collapsing);
   const bool weak = in.tracked_inliers < o.reference_ratio * in.reference_points &&
                     in.tracked_inliers > o.min_inliers;
   if (!((due || idle_and_allowed) && weak)) return KeyFrameAction::kNone;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -403,7 +404,31 @@ KeyFrameAction Tracker::DecideKeyFrame(const Frame& frame, bool mapping_idle) co
   in.tracked_inliers = last_inliers_;
   in.reference_points =
       map_->TrackedPoints(reference_, KeyFrameMinObservations(in.num_keyframes, options_.keyframe));
+  in.baseline_depth_ratio = BaselineDepthRatio(frame);
   return evp::slam::DecideKeyFrame(in, options_.keyframe);
+}
+
+double Tracker::BaselineDepthRatio(const Frame& frame) const {
+  const double unknown = std::numeric_limits<double>::infinity();
+  const KeyFrame* last = map_->keyframe(last_keyframe_);
+  if (!last) last = map_->keyframe(reference_);
+  if (!last || !frame.cam_from_world) return unknown;
+  const Eigen::Isometry3d& cw = *frame.cam_from_world;
+  std::vector<double> depths;
+  depths.reserve(frame.points.size());
+  for (int i = 0; i < frame.size(); ++i) {
+    if (frame.outlier[i]) continue;
+    if (const MapPoint* mp = map_->point(frame.points[i])) {
+      const double z = (cw * mp->position_in_world).z();
+      if (z > 0) depths.push_back(z);
+    }
+  }
+  if (depths.empty()) return unknown;
+  auto mid = depths.begin() + depths.size() / 2;
+  std::nth_element(depths.begin(), mid, depths.end());
+  const Eigen::Vector3d center = cw.inverse().translation();
+  const Eigen::Vector3d last_center = last->cam_from_world.inverse().translation();
+  return (center - last_center).norm() / *mid;
 }
 
 KeyFrameId Tracker::InsertKeyFrame(Frame* frame) {

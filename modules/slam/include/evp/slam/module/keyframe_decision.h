@@ -2,6 +2,7 @@
 /// When the tracker makes a new keyframe (ORB-SLAM2's NeedNewKeyFrame, monocular case).
 
 #include <cstdint>
+#include <limits>
 
 #include "evp/common/options.h"
 
@@ -18,6 +19,18 @@ struct KeyFrameDecisionOptions {
   double reference_ratio = 0.9;    ///< make one if tracked inliers < ratio * points of the reference keyframe
   int min_inliers = 15;            ///< never from a frame tracking fewer inliers than this
   int min_observations = 3;        ///< count reference points seen by at least this many keyframes (2 while the map has <= 2 keyframes)
+  /// Before max_frames, a keyframe also needs the camera to have moved this fraction of the
+  /// median scene depth since the last keyframe (PTAM's rule): 0.02 of the depth is the
+  /// baseline a new point needs to pass the triangulation parallax check (about 1.1 degrees).
+  /// Without it a slow camera at 30 fps with an idle mapper makes a keyframe every min_frames
+  /// frames and culls most again. 0 = off (ORB-SLAM2), the default: measured on the rendered
+  /// flights in sync mode (evp-slam-run, world.drift_min_error 0.01), ATE RMSE off / 0.02:
+  /// paved square 0.115 / 0.089 m, football field 0.048 / 0.065 m, crop rows 0.036 / 0.106 m,
+  /// with 669 / 263, 1078 / 515 and 447 / 313 keyframes made (and 2-3x less mapping time).
+  double min_baseline_depth_ratio = 0.0;
+  /// Tracking below this fraction of the reference points makes a keyframe whatever the baseline
+  /// (rotation in place, the scene leaving the view).
+  double collapse_ratio = 0.5;
 
   template <class V>
   void Fields(V& v) {
@@ -26,12 +39,18 @@ struct KeyFrameDecisionOptions {
     v("reference_ratio", reference_ratio, "");
     v("min_inliers", min_inliers, "matches");
     v("min_observations", min_observations, "keyframes");
+    v("min_baseline_depth_ratio", min_baseline_depth_ratio, "baseline / median depth");
+    v("collapse_ratio", collapse_ratio, "");
   }
   void Check() const {
     EVP_CONFIG_CHECK(min_frames >= 0 && max_frames >= min_frames, "keyframe: 0 <= min_frames <= max_frames");
     EVP_CONFIG_CHECK(reference_ratio > 0 && reference_ratio <= 1, "keyframe.reference_ratio in (0, 1]");
     EVP_CONFIG_CHECK(min_inliers >= 0, "keyframe.min_inliers >= 0");
     EVP_CONFIG_CHECK(min_observations >= 1, "keyframe.min_observations >= 1");
+    EVP_CONFIG_CHECK(min_baseline_depth_ratio >= 0 && min_baseline_depth_ratio < 1,
+                     "keyframe.min_baseline_depth_ratio in [0, 1)");
+    EVP_CONFIG_CHECK(collapse_ratio >= 0 && collapse_ratio <= reference_ratio,
+                     "keyframe: 0 <= collapse_ratio <= reference_ratio");
   }
 };
 
@@ -43,6 +62,9 @@ struct KeyFrameDecisionInput {
   bool mapping_idle = true;       ///< the local mapper accepts a keyframe now
   int tracked_inliers = 0;        ///< map points matched (inliers) in the current frame
   int reference_points = 0;       ///< points of the reference keyframe with >= min_observations
+  /// Distance from the last keyframe's centre / median depth of the tracked points; infinity
+  /// when unknown (no last keyframe, no depths).
+  double baseline_depth_ratio = std::numeric_limits<double>::infinity();
 };
 
 /// What the tracker does about a keyframe after tracking a frame.
