@@ -53,13 +53,15 @@ class MapIoTest : public ::testing::Test {
     }
     ASSERT_EQ(slam.counters().Get("resets"), 0) << "the mapping flight reset";
     ASSERT_EQ(slam.Snapshot()->frame, WorldFrame::kWorldMetric);
-    // The world origin is the root keyframe's camera (ENU from the attitude): the ground truth
-    // in the SLAM world frame is truth - truth(root).
+    // The world origin is the root keyframe's camera (ENU from the attitude) at alignment; scale
+    // drift corrections rescale the map about the keyframe being made, which moves the root
+    // off the origin. The ground truth in the saved map's frame is truth - truth(root) + root.
     const auto kfs = slam.KeyFrameTrajectory();
     ASSERT_FALSE(kfs.empty());
     for (int i = 0; i < kMappedFrames; ++i) {
       if (flight_->utime_us[i] == kfs.front().utime_us) origin_in_truth_ = flight_->world_from_camera[i].translation();
     }
+    root_in_map_ = kfs.front().world_from_camera.translation();
     keyframes_ = static_cast<int>(kfs.size());
     slam.SaveMap(*path_, "map_io_test flight");
     std::printf("mapped %d frames: %d keyframes, %d points, saved %zu bytes\n", kMappedFrames,
@@ -73,19 +75,21 @@ class MapIoTest : public ::testing::Test {
   }
 
   Eigen::Vector3d TruthInSlamWorld(int i) const {
-    return flight_->world_from_camera[i].translation() - origin_in_truth_;
+    return flight_->world_from_camera[i].translation() - origin_in_truth_ + root_in_map_;
   }
 
   static test::RenderedFlight* flight_;
   static std::string* path_;
   static std::optional<Eigen::Vector3d> first_pass_[kMappedFrames];
   static Eigen::Vector3d origin_in_truth_;
+  static Eigen::Vector3d root_in_map_;
   static int keyframes_;
 };
 test::RenderedFlight* MapIoTest::flight_ = nullptr;
 std::string* MapIoTest::path_ = nullptr;
 std::optional<Eigen::Vector3d> MapIoTest::first_pass_[kMappedFrames];
 Eigen::Vector3d MapIoTest::origin_in_truth_ = Eigen::Vector3d::Zero();
+Eigen::Vector3d MapIoTest::root_in_map_ = Eigen::Vector3d::Zero();
 int MapIoTest::keyframes_ = 0;
 
 TEST_F(MapIoTest, LoadedMapRelocalisesInTheSavedWorldFrame) {

@@ -89,13 +89,22 @@ TEST_F(SystemTest, TelemetryGivesMetricGravityAlignedWorld) {
     if (flight_->utime_us[i] == traj.front().utime_us) first = static_cast<int>(i);
   }
   ASSERT_GE(first, 0);
-  EXPECT_LT(traj.front().world_from_camera.translation().norm(), 1e-6);
+  // Alignment puts the first keyframe at the origin. A scale-drift correction rescales the map
+  // about the current keyframe (the live pose stays continuous), which moves the earlier
+  // keyframes, the first among them: exact only while no correction was made.
+  const Eigen::Vector3d front = traj.front().world_from_camera.translation();
+  const int64_t corrections = slam.counters().Get("world.scale_corrections");
+  std::printf("scale corrections %lld, first keyframe %.4f m from the origin\n",
+              static_cast<long long>(corrections), front.norm());
+  if (corrections == 0) {
+    EXPECT_LT(front.norm(), 1e-6);
+  }
   const Eigen::Vector3d origin = flight_->world_from_camera[first].translation();
   double max_err = 0, length = 0;
   for (const auto& e : traj) {
     const int i = static_cast<int>((e.utime_us - flight_->utime_us[0]) / 100000);
     const Eigen::Vector3d truth = flight_->world_from_camera[i].translation() - origin;
-    max_err = std::max(max_err, (e.world_from_camera.translation() - truth).norm());
+    max_err = std::max(max_err, (e.world_from_camera.translation() - front - truth).norm());
     length = std::max(length, truth.norm());
     // Camera looks down in a z-up world.
     const Eigen::Vector3d axis = e.world_from_camera.linear().col(2);

@@ -217,6 +217,7 @@ std::string StatsToJson(const RunStats& s) {
     << ",\n  \"first_relocalized_frame\": " << s.first_relocalized_frame
     << ",\n  \"relocalizations\": " << s.relocalizations
     << ",\n  \"relocalizations_bow\": " << s.relocalizations_bow
+    << ",\n  \"scale_corrections\": " << s.scale_corrections
     << ",\n  \"loop_keyframes\": " << s.loop_keyframes
     << ",\n  \"loop_keyframe_ms_mean\": " << s.loop_keyframe_ms_mean
     << ",\n  \"loop_detected\": " << s.loop_detected
@@ -455,6 +456,7 @@ RunStats RunSlam(const RunnerArgs& args) {
   }
   stats.relocalizations = slam.counters().Get("tracking.relocalizations");
   stats.relocalizations_bow = slam.counters().Get("tracking.relocalizations.bow");
+  stats.scale_corrections = slam.counters().Get("world.scale_corrections");
   stats.loop_keyframes = slam.counters().Get("loop.keyframes");
   stats.loop_detected = slam.counters().Get("loop.detected");
   stats.loop_closures = slam.counters().Get("loop.closures");

@@ -83,6 +83,7 @@ struct RunStats {
   int64_t first_relocalized_frame = -1;
   int64_t relocalizations = 0;      ///< relocalisations (all candidate sources)
   int64_t relocalizations_bow = 0;  ///< of which from the keyframe database
+  int64_t scale_corrections = 0;    ///< map rescalings from telemetry height (scale drift)
   int64_t rejected = 0;      ///< images the source skipped or the system rejected
   double wall_s = 0;
   double cpu_s = 0;          ///< user + system CPU time of the process (all threads)

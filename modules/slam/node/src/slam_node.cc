@@ -384,6 +384,7 @@ void SlamNode::TrackLoop(const StopToken& stop) {
     mirror("loop_rejected", sc.Get("loop.rejected"));
     mirror("relocalizations", sc.Get("tracking.relocalizations"));
     mirror("relocalizations_bow", sc.Get("tracking.relocalizations.bow"));
+    mirror("scale_corrections", sc.Get("world.scale_corrections"));
     {
       const std::vector<double> loop_ms = slam_->LoopDurationsMs();
       if (!loop_ms.empty()) {
