@@ -137,10 +137,10 @@ class Tracker {
   bool TrackWithMotionModel(Frame* frame);
   bool TrackReferenceKeyFrame(Frame* frame);
   bool Relocalize(Frame* frame);
-  /// Local map search and optimisation; returns the inlier count.
   /// Distance from the last keyframe (else the reference one) to `frame`'s centre over the
   /// median depth of its inlier points; infinity when either is unknown.
   double BaselineDepthRatio(const Frame& frame) const;
+  /// Local map search and optimisation; returns the inlier count.
   int TrackLocalMap(Frame* frame, float radius_multiplier);
   /// Pose optimisation on the frame's current matches; drops outliers. Returns inliers.
   int OptimizeFramePose(Frame* frame, bool drop_outliers);
