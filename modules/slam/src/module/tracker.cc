@@ -404,7 +404,10 @@ KeyFrameAction Tracker::DecideKeyFrame(const Frame& frame, bool mapping_idle) co
   in.tracked_inliers = last_inliers_;
   in.reference_points =
       map_->TrackedPoints(reference_, KeyFrameMinObservations(in.num_keyframes, options_.keyframe));
-  in.baseline_depth_ratio = BaselineDepthRatio(frame);
+  // Only when the baseline rule is on: it walks the frame's points, on the tracking path.
+  if (options_.keyframe.min_baseline_depth_ratio > 0) {
+    in.baseline_depth_ratio = BaselineDepthRatio(frame);
+  }
   return evp::slam::DecideKeyFrame(in, options_.keyframe);
 }
 
