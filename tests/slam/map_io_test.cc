@@ -53,9 +53,9 @@ class MapIoTest : public ::testing::Test {
     }
     ASSERT_EQ(slam.counters().Get("resets"), 0) << "the mapping flight reset";
     ASSERT_EQ(slam.Snapshot()->frame, WorldFrame::kWorldMetric);
-    // The world origin is the root keyframe's camera (ENU from the attitude) at alignment; scale
-    // drift corrections rescale the map about the keyframe being made, which moves the root
-    // off the origin. The ground truth in the saved map's frame is truth - truth(root) + root.
+    // The world origin is the root keyframe's camera (ENU from the attitude); scale-drift
+    // corrections keep it there. The ground truth in the saved map's frame is
+    // truth - truth(root) + root (root = 0 up to rounding).
     const auto kfs = slam.KeyFrameTrajectory();
     ASSERT_FALSE(kfs.empty());
     for (int i = 0; i < kMappedFrames; ++i) {

@@ -89,16 +89,12 @@ TEST_F(SystemTest, TelemetryGivesMetricGravityAlignedWorld) {
     if (flight_->utime_us[i] == traj.front().utime_us) first = static_cast<int>(i);
   }
   ASSERT_GE(first, 0);
-  // Alignment puts the first keyframe at the origin. A scale-drift correction rescales the map
-  // about the current keyframe (the live pose stays continuous), which moves the earlier
-  // keyframes, the first among them: exact only while no correction was made.
+  // Alignment puts the first keyframe at the origin, and scale-drift corrections leave it
+  // there (they rescale the map after it, or the whole map about it).
   const Eigen::Vector3d front = traj.front().world_from_camera.translation();
-  const int64_t corrections = slam.counters().Get("world.scale_corrections");
-  std::printf("scale corrections %lld, first keyframe %.4f m from the origin\n",
-              static_cast<long long>(corrections), front.norm());
-  if (corrections == 0) {
-    EXPECT_LT(front.norm(), 1e-6);
-  }
+  std::printf("scale corrections %lld, first keyframe %.2e m from the origin\n",
+              static_cast<long long>(slam.counters().Get("world.scale_corrections")), front.norm());
+  EXPECT_LT(front.norm(), 1e-6);
   const Eigen::Vector3d origin = flight_->world_from_camera[first].translation();
   double max_err = 0, length = 0;
   for (const auto& e : traj) {

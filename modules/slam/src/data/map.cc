@@ -329,6 +329,53 @@ void Map::Transform(double s, const Eigen::Isometry3d& new_from_old) {
   }
 }
 
+void Map::ScaleAfter(KeyFrameId anchor, const std::function<double(KeyFrameId)>& scale_of) {
+  // Old and new centre of every keyframe that moves, walking the chain from the newest
+  // keyframe at or before the anchor; with none, the first keyframe is scaled about itself.
+  struct Move {
+    Eigen::Vector3d old_center, new_center;
+    double scale;
+  };
+  std::unordered_map<KeyFrameId, Move> moves;
+  const std::vector<KeyFrameId> ids = KeyFrameIds();
+  const KeyFrame* previous = nullptr;
+  Eigen::Vector3d previous_new = Eigen::Vector3d::Zero();
+  for (KeyFrameId id : ids) {
+    KeyFrame* kf = keyframes_.at(id).get();
+    const Eigen::Vector3d c = kf->CenterInWorld();
+    if (id <= anchor) {
+      previous = kf;
+      previous_new = c;
+      continue;
+    }
+    const double s = scale_of(id);
+    const Eigen::Vector3d c_new = previous ? Eigen::Vector3d(previous_new + s * (c - previous->CenterInWorld())) : c;
+    moves[id] = {c, c_new, s};
+    previous = kf;
+    previous_new = c_new;
+  }
+  for (auto& [id, mp] : points_) {
+    KeyFrameId ref = mp->reference_keyframe;
+    if (!keyframes_.count(ref)) {
+      if (mp->observations.empty()) continue;
+      ref = mp->observations.begin()->first;
+    }
+    auto it = moves.find(ref);
+    if (it == moves.end()) continue;
+    const Move& m = it->second;
+    mp->position_in_world = m.new_center + m.scale * (mp->position_in_world - m.old_center);
+    mp->min_distance *= m.scale;
+    mp->max_distance *= m.scale;
+  }
+  for (const auto& [id, m] : moves) {
+    Eigen::Isometry3d& cw = keyframes_.at(id)->cam_from_world;
+    cw.translation() = -(cw.linear() * m.new_center);
+  }
+  for (auto& [id, r] : retired_) {
+    if (id > anchor) r.cam_from_parent.translation() *= scale_of(id);
+  }
+}
+
 const KeyFrame* Map::keyframe(KeyFrameId id) const {
   auto it = keyframes_.find(id);
   return it == keyframes_.end() ? nullptr : it->second.get();

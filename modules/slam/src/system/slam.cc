@@ -242,25 +242,22 @@ void Slam::AfterKeyFrame(KeyFrameId kf) {
   std::lock_guard<std::mutex> lock(map_->mutex());
   // Keyframes the mapping step culled leave the place-recognition database.
   counters_.Add("place.erased_keyframes", database_.EraseMissing(*map_));
-  if (auto sim = aligner_->CorrectDrift(map_.get(), kf)) {
+  if (auto ramp = aligner_->CorrectDrift(map_.get(), kf)) {
     ++map_epoch_;
-    pending_.push_back(*sim);
+    // Frames keep their pose relative to their reference keyframe, whose offsets were scaled.
+    for (auto& r : records_) r.cam_from_reference.translation() *= ramp->ScaleOf(r.reference);
+    pending_.push_back(ramp->at_current);
     counters_.Add("world.scale_corrections");
   }
 }
 
 void Slam::ApplyPendingLocked() {
-  for (const auto& sim : pending_) ApplySimilarityLocked(sim);
+  for (const auto& sim : pending_) tracker_->ApplySimilarity(sim.scale, sim.new_from_old);
   pending_.clear();
   for (const auto& c : pending_corrections_) {
     tracker_->ApplyKeyFrameCorrection(c.kf, c.old_cam_from_world, c.new_cam_from_world);
   }
   pending_corrections_.clear();
-}
-
-void Slam::ApplySimilarityLocked(const MapSimilarity& sim) {
-  tracker_->ApplySimilarity(sim.scale, sim.new_from_old);
-  for (auto& r : records_) r.cam_from_reference.translation() *= sim.scale;
 }
 
 bool Slam::AddTelemetry(const Telemetry& telemetry, std::string* why) {

@@ -21,6 +21,7 @@ void WorldAligner::Configure(const WorldOptions& options) {
   }
   aligned_ = false;
   loaded_ = false;
+  drift_anchor_ = KeyFrameId();
 }
 
 bool WorldAligner::Add(const Telemetry& t, std::string* why) {
@@ -130,32 +131,56 @@ std::optional<MapSimilarity> WorldAligner::Align(Map* map) {
   sim.new_from_old.translation() = -sim.scale * (world_from_map * c);
   map->Transform(sim.scale, sim.new_from_old);
   aligned_ = true;
+  drift_anchor_ = map->root();
   return sim;
 }
 
-std::optional<MapSimilarity> WorldAligner::CorrectDrift(Map* map, KeyFrameId kf_id) {
+double ScaleRamp::ScaleOf(KeyFrameId id) const {
+  if (id <= anchor) return 1.0;
+  if (id >= full_from) return scale;
+  const double f = static_cast<double>(id.value - anchor.value) /
+                   static_cast<double>(full_from.value - anchor.value);
+  return std::exp(f * std::log(scale));
+}
+
+std::optional<ScaleRamp> WorldAligner::CorrectDrift(Map* map, KeyFrameId kf_id) {
   if (!aligned_ || loaded_ || !options_.correct_scale_drift) return std::nullopt;
   const KeyFrame* kf = map->keyframe(kf_id);
-  if (!kf) return std::nullopt;
+  if (!kf || !drift_anchor_.valid() || kf_id <= drift_anchor_) return std::nullopt;
   const auto h = HeightAt(kf->utime_us);
   if (!h) return std::nullopt;
   const Eigen::Vector3d c = kf->CenterInWorld();
   std::vector<double> below;
+  // The neighbourhood starts at the oldest keyframe the keyframe's points move with
+  // (Map::ScaleAfter's rule) or it is covisible with.
+  KeyFrameId oldest = kf_id;
   for (MapPointId id : kf->points) {
     const MapPoint* mp = map->point(id);
-    if (mp && mp->position_in_world.z() < c.z()) below.push_back(c.z() - mp->position_in_world.z());
+    if (!mp) continue;
+    if (mp->position_in_world.z() < c.z()) below.push_back(c.z() - mp->position_in_world.z());
+    KeyFrameId ref = mp->reference_keyframe;
+    if (!map->HasKeyFrame(ref) && !mp->observations.empty()) ref = mp->observations.begin()->first;
+    if (map->HasKeyFrame(ref)) oldest = std::min(oldest, ref);
   }
+  if (!kf->covisibility.empty()) oldest = std::min(oldest, kf->covisibility.begin()->first);
   if (static_cast<int>(below.size()) < options_.drift_min_points) return std::nullopt;
   const double estimated = Median(below);
   if (estimated <= 0) return std::nullopt;
   const double ratio = *h / estimated;
   if (std::abs(ratio - 1.0) < options_.drift_min_error) return std::nullopt;
-  MapSimilarity sim;
-  sim.scale = std::exp(options_.drift_gain * std::log(ratio));
-  // Scale about the keyframe's centre: x' = c + s (x - c).
-  sim.new_from_old.translation() = c - sim.scale * c;
-  map->Transform(sim.scale, sim.new_from_old);
-  return sim;
+  ScaleRamp ramp;
+  ramp.full_from = oldest;
+  // A neighbourhood reaching back past the previous correction is rescaled as a whole, from
+  // its oldest keyframe on (the whole map about the root when it reaches the root).
+  ramp.anchor = std::min(drift_anchor_, KeyFrameId(oldest.value - 1));
+  ramp.scale = std::exp(options_.drift_gain * std::log(ratio));
+  map->ScaleAfter(ramp.anchor, [&](KeyFrameId id) { return ramp.ScaleOf(id); });
+  // x' = c' + s (x - c) for what was tracked against the current keyframe.
+  const Eigen::Vector3d c_new = map->keyframe(kf_id)->CenterInWorld();
+  ramp.at_current.scale = ramp.scale;
+  ramp.at_current.new_from_old.translation() = c_new - ramp.scale * c;
+  drift_anchor_ = kf_id;
+  return ramp;
 }
 
 void WorldAligner::MarkLoaded(bool metric) {
@@ -166,6 +191,7 @@ void WorldAligner::MarkLoaded(bool metric) {
 void WorldAligner::Reset() {
   aligned_ = false;
   loaded_ = false;
+  drift_anchor_ = KeyFrameId();
 }
 
 }  // namespace evp::slam

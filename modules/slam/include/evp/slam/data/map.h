@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <unordered_map>
@@ -69,6 +70,15 @@ class Map {
   /// Applies a similarity to the whole map: points p -> s R p + t, poses accordingly, and to the
   /// recorded poses of erased keyframes. `new_from_old` maps old world coordinates to new ones.
   void Transform(double scale, const Eigen::Isometry3d& new_from_old);
+
+  /// Rescales the map after keyframe `anchor` only, along the keyframe chain (ids in increasing
+  /// order, which is time order): each later keyframe's centre offset from the previous one is
+  /// multiplied by scale_of(its id); a point moves with its reference keyframe (its first alive
+  /// observer when that one is gone), scaled about it; an erased keyframe's recorded offset from
+  /// its parent is multiplied by scale_of(its id). Rotations do not change. Keyframes up to
+  /// `anchor` and the points they hold stay where they are; with none, the first keyframe keeps
+  /// its centre and the rest scale about it. scale_of must be positive.
+  void ScaleAfter(KeyFrameId anchor, const std::function<double(KeyFrameId)>& scale_of);
 
   const KeyFrame* keyframe(KeyFrameId id) const;
   KeyFrame* mutable_keyframe(KeyFrameId id);

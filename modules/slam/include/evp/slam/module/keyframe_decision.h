@@ -24,10 +24,11 @@ struct KeyFrameDecisionOptions {
   /// baseline a new point needs to pass the triangulation parallax check (about 1.1 degrees).
   /// Without it a slow camera at 30 fps with an idle mapper makes a keyframe every min_frames
   /// frames and culls most again. 0 = off (ORB-SLAM2), the default: measured on the rendered
-  /// flights in sync mode (evp-slam-run, world.drift_min_error 0.01), ATE RMSE off / 0.02:
+  /// flights in sync mode (evp-slam-run, with the former whole-map scale-drift correction and
+  /// world.drift_min_error 0.01), ATE RMSE off / 0.02:
   /// paved square 0.115 / 0.089 m, football field 0.048 / 0.065 m, crop rows 0.036 / 0.106 m,
   /// with 669 / 263, 1078 / 515 and 447 / 313 keyframes made (and 2-3x less mapping time);
-  /// at the default world.drift_min_error (0.03): 0.119 / 0.120, 0.177 / 0.279, 0.162 / 0.292 m.
+  /// at its default then, world.drift_min_error 0.03: 0.119 / 0.120, 0.177 / 0.279, 0.162 / 0.292 m.
   double min_baseline_depth_ratio = 0.0;
   /// Tracking below this fraction of the reference points makes a keyframe whatever the baseline
   /// (rotation in place, the scene leaving the view).

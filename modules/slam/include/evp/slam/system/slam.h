@@ -196,7 +196,6 @@ class Slam {
   void AfterKeyFrame(KeyFrameId kf);
   /// Adds a mapping step's figures to the counters (mapping.keyframes, mapping.us.<step>, ...).
   void CountMapping(const MappingStats& stats);
-  void ApplySimilarityLocked(const MapSimilarity& sim);
   void ApplyPendingLocked();
   /// Adds keyframe `kf` to the place-recognition database (caller holds the map lock).
   void AddToDatabaseLocked(KeyFrameId kf);

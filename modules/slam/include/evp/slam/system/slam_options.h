@@ -25,8 +25,14 @@ struct WorldOptions {
   /// body_from_camera rotation as rows (default: the downward mount of docs/architecture.md).
   std::vector<double> body_from_camera = {0, -1, 0, -1, 0, 0, 0, 0, -1};
   bool correct_scale_drift = true;    ///< keep correcting scale at keyframes from later heights
-  double drift_min_error = 0.03;      ///< correct when |height ratio - 1| exceeds this
-  double drift_gain = 0.5;            ///< fraction of the log scale error corrected per keyframe
+  /// Dead band: correct when |height ratio - 1| exceeds this (0 = at every keyframe).
+  double drift_min_error = 0.0;
+  /// Fraction of the log scale error corrected per keyframe: a low-pass over the keyframes'
+  /// height measurements, each off by about 0.3 % on the rendered flights. Sync runs, ATE RMSE
+  /// (evp-slam-run, evp-eval se3) paved square / football field / crop rows: 0.064 / 0.059 /
+  /// 0.103 m here; 0.119 / 0.177 / 0.162 m with the former 0.03 band, gain 0.5 and the whole
+  /// map rescaled about the current keyframe.
+  double drift_gain = 0.3;
   int drift_min_points = 30;          ///< ground points a keyframe needs to measure its height
   /// An initial map whose rotation between its two keyframes differs from the attitude
   /// telemetry's by more than this is rejected (a wrong two-view solution, e.g. at a pitch-over),

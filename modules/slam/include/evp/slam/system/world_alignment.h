@@ -5,8 +5,9 @@
 /// At initialisation the map (first camera frame, arbitrary scale) is rotated so that z is up
 /// (ENU heading from the attitude) and scaled so that the first camera's height over the
 /// ground plane of the initial map equals the measured height; the origin stays at the first
-/// camera. Later keyframes compare their height over the local ground with the measurement
-/// and correct scale drift about the current camera.
+/// camera. Later keyframes compare their height over the local ground with the measurement;
+/// a scale error beyond the dead band is corrected over the keyframes made since the previous
+/// correction (the part of the map that drifted), leaving the older map where it is.
 
 #include <Eigen/Geometry>
 
@@ -37,6 +38,22 @@ struct MapSimilarity {
   Eigen::Isometry3d new_from_old = Eigen::Isometry3d::Identity();
 };
 
+/// A scale-drift correction of the part of the map that drifted: the log of the scale grows
+/// linearly in the keyframe id from 0 at `anchor` (the previous correction) to log(scale) at
+/// `full_from` (the oldest keyframe of the current keyframe's neighbourhood) and stays there, so
+/// the neighbourhood is rescaled as a whole and the map before the anchor not at all. Applied
+/// with Map::ScaleAfter(anchor, ScaleOf).
+struct ScaleRamp {
+  KeyFrameId anchor, full_from;
+  double scale = 1.0;
+  /// How the current keyframe moved (scale about its old centre, then its shift along the
+  /// chain): what poses tracked against it get.
+  MapSimilarity at_current;
+
+  /// The factor of keyframe `id`'s offsets: 1 up to the anchor, `scale` from `full_from` on.
+  double ScaleOf(KeyFrameId id) const;
+};
+
 /// Thread-safe: telemetry from any thread, the rest from whoever holds the map lock.
 class WorldAligner {
  public:
@@ -64,8 +81,12 @@ class WorldAligner {
   /// map lock. Returns the similarity applied, or nullopt (map untouched) without telemetry or
   /// ground points.
   std::optional<MapSimilarity> Align(Map* map);
-  /// Scale-drift correction at keyframe `kf`; nullopt if nothing was changed.
-  std::optional<MapSimilarity> CorrectDrift(Map* map, KeyFrameId kf);
+  /// Scale-drift correction at keyframe `kf`: compares the height telemetry with the median
+  /// height over the keyframe's ground points and, beyond drift_min_error, rescales by
+  /// drift_gain of the log error the keyframe's neighbourhood (its covisibles and the keyframes
+  /// its points hang on), ramping from the previous correction's keyframe (the root at first)
+  /// to it. Returns the correction applied; nullopt if the map was not changed.
+  std::optional<ScaleRamp> CorrectDrift(Map* map, KeyFrameId kf);
 
   /// New options; forgets the alignment (keeps the telemetry samples).
   void Configure(const WorldOptions& options);
@@ -88,6 +109,7 @@ class WorldAligner {
   std::deque<Telemetry> samples_;
   bool aligned_ = false;
   bool loaded_ = false;
+  KeyFrameId drift_anchor_;  ///< keyframe of the last scale correction (the root at first)
 };
 
 }  // namespace evp::slam
