@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "evp/slam/match/bow_matcher.h"
+#include "evp/slam/match/fuse_search.h"
 #include "evp/slam/match/projection_matcher.h"
 #include "evp/slam/module/tracker.h"
 #include "evp/slam/solve/sim3.h"
@@ -300,45 +301,18 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
 }
 
 int LoopCloser::FuseInto(KeyFrameId target_id, const std::vector<MapPointId>& points) {
-  const KeyFrame* kf = map_->keyframe(target_id);
-  if (!kf) return 0;
-  const auto& f = *kf->features;
-  const Eigen::Vector3d center = kf->CenterInWorld();
-  std::vector<ProjectionQuery> queries;
-  std::vector<MapPointId> ids;
-  cv::Mat desc;
-  for (MapPointId raw : points) {
-    const MapPointId id = map_->Resolve(raw);
-    const MapPoint* mp = map_->point(id);
-    if (!mp || mp->descriptor.empty() || mp->observations.count(target_id)) continue;
-    const Eigen::Vector3d pc = kf->cam_from_world * mp->position_in_world;
-    if (pc.z() <= 0) continue;
-    const Eigen::Vector2d uv = f.intrinsics().Project(pc);
-    if (!f.bounds().Contains(uv.x(), uv.y())) continue;
-    const double dist = (mp->position_in_world - center).norm();
-    if (dist < 0.8 * mp->min_distance || dist > 1.2 * mp->max_distance) continue;
-    const int level = f.scales().PredictLevel(dist, mp->max_distance);
-    queries.push_back(MakeFuseQuery(matcher_, f.scales(), static_cast<float>(uv.x()),
-                                    static_cast<float>(uv.y()), level));
-    ids.push_back(id);
-    desc.push_back(mp->descriptor);
-  }
-  if (queries.empty()) return 0;
-  std::vector<int> found;
-  SearchForFuse(matcher_, f.scales(), queries, desc, f.view(), &found);
   int fused = 0;
-  for (std::size_t q = 0; q < found.size(); ++q) {
-    const int idx = found[q];
-    if (idx < 0) continue;
-    const MapPointId loop_mp = map_->Resolve(ids[q]);
+  for (const FuseMatch& m :
+       SearchFuseMatches(*map_, target_id, points, matcher_, options_.fuse_min_view_cos)) {
+    const MapPointId loop_mp = map_->Resolve(m.point);
     const KeyFrame* target = map_->keyframe(target_id);
     if (!loop_mp.valid() || !target || map_->point(loop_mp)->observations.count(target_id)) continue;
-    const MapPointId existing = target->points[idx];
+    const MapPointId existing = target->points[m.keypoint];
     if (map_->HasPoint(existing)) {
       if (existing == loop_mp) continue;
       map_->ReplaceMapPoint(existing, loop_mp);  // the loop side's point survives
     } else {
-      map_->AddObservation(target_id, idx, loop_mp);
+      map_->AddObservation(target_id, m.keypoint, loop_mp);
     }
     ++fused;
   }

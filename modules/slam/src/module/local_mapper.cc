@@ -8,6 +8,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "evp/slam/match/fuse_search.h"
 #include "evp/slam/match/projection_matcher.h"
 #include "evp/slam/match/triangulation_matcher.h"
 
@@ -171,42 +172,13 @@ int LocalMapper::CreateNewPoints(KeyFrameId kf_id) {
 }
 
 int LocalMapper::FuseInto(KeyFrameId target_id, const std::vector<MapPointId>& points) {
-  const KeyFrame* kf = map_->keyframe(target_id);
-  if (!kf) return 0;
-  const auto& f = *kf->features;
-  const Eigen::Vector3d center = kf->CenterInWorld();
-  std::vector<ProjectionQuery> queries;
-  std::vector<MapPointId> ids;
-  cv::Mat desc;
-  for (MapPointId id : points) {
-    const MapPoint* mp = map_->point(id);
-    if (!mp || mp->descriptor.empty() || mp->observations.count(target_id)) continue;
-    const Eigen::Vector3d pc = kf->cam_from_world * mp->position_in_world;
-    if (pc.z() <= 0) continue;
-    const Eigen::Vector2d uv = f.intrinsics().Project(pc);
-    if (!f.bounds().Contains(uv.x(), uv.y())) continue;
-    const Eigen::Vector3d ray = mp->position_in_world - center;
-    const double dist = ray.norm();
-    if (dist < 0.8 * mp->min_distance || dist > 1.2 * mp->max_distance) continue;
-    if (ray.dot(mp->normal) < options_.fuse_min_view_cos * dist) continue;
-    const int level = f.scales().PredictLevel(dist, mp->max_distance);
-    queries.push_back(MakeFuseQuery(matcher_, f.scales(), static_cast<float>(uv.x()),
-                                    static_cast<float>(uv.y()), level));
-    ids.push_back(id);
-    desc.push_back(mp->descriptor);
-  }
-  if (queries.empty()) return 0;
-  std::vector<int> matches;
-  SearchForFuse(matcher_, f.scales(), queries, desc, f.view(), &matches);
   int fused = 0;
-  for (std::size_t q = 0; q < matches.size(); ++q) {
-    const int idx = matches[q];
-    if (idx < 0) continue;
-    MapPointId mp = map_->Resolve(ids[q]);
-    if (!mp.valid() || !map_->HasKeyFrame(target_id)) continue;
+  for (const FuseMatch& m :
+       SearchFuseMatches(*map_, target_id, points, matcher_, options_.fuse_min_view_cos)) {
+    const MapPointId mp = map_->Resolve(m.point);
     const KeyFrame* target = map_->keyframe(target_id);
-    if (map_->point(mp)->observations.count(target_id)) continue;
-    const MapPointId existing = target->points[idx];
+    if (!mp.valid() || !target || map_->point(mp)->observations.count(target_id)) continue;
+    const MapPointId existing = target->points[m.keypoint];
     if (map_->HasPoint(existing)) {
       if (existing == mp) continue;
       // Keep the point with more observations.
@@ -216,7 +188,7 @@ int LocalMapper::FuseInto(KeyFrameId target_id, const std::vector<MapPointId>& p
         map_->ReplaceMapPoint(existing, mp);
       }
     } else {
-      map_->AddObservation(target_id, idx, mp);
+      map_->AddObservation(target_id, m.keypoint, mp);
     }
     ++fused;
   }

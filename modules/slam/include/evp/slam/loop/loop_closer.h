@@ -53,6 +53,9 @@ struct LoopOptions {
   int min_total_inliers = 40;         ///< inliers after the guided search of the loop's local map
   float guided_radius_multiplier = 3.0f;  ///< guided search window, times the local-map radius
   int strong_covisibility = 100;      ///< essential graph: covisibility edges of this weight and up
+  /// Loop fusion skips points seen under a larger angle from their mean viewing direction
+  /// (ORB-SLAM2's Fuse: 60 deg), cosine.
+  double fuse_min_view_cos = 0.5;
   PoseGraphOptions pose_graph;
 
   template <class V>
@@ -69,6 +72,7 @@ struct LoopOptions {
     v("min_total_inliers", min_total_inliers, "matches");
     v("guided_radius_multiplier", guided_radius_multiplier, "");
     v("strong_covisibility", strong_covisibility, "points");
+    v("fuse_min_view_cos", fuse_min_view_cos, "cosine");
     v("pose_graph", pose_graph, "");
   }
   void Check() const {
@@ -82,6 +86,8 @@ struct LoopOptions {
     EVP_CONFIG_CHECK(ransac_iterations >= 1, "loop.ransac_iterations >= 1");
     EVP_CONFIG_CHECK(reprojection_chi2 > 0, "loop.reprojection_chi2 > 0");
     EVP_CONFIG_CHECK(strong_covisibility >= 1, "loop.strong_covisibility >= 1");
+    EVP_CONFIG_CHECK(fuse_min_view_cos >= -1 && fuse_min_view_cos <= 1,
+                     "loop.fuse_min_view_cos in [-1, 1]");
     pose_graph.Check();
   }
 };
