@@ -1,5 +1,6 @@
 #pragma once
-// Absolute trajectory error after Sim(3) alignment (Umeyama 1991), for the SLAM system tests.
+// Absolute trajectory error after Sim(3) or SE(3) alignment (Umeyama 1991), for the SLAM system
+// tests.
 // Deliberately independent of evp::slam::AlignUmeyama so that it checks the system, not itself.
 
 #include <Eigen/Dense>
@@ -17,9 +18,10 @@ struct AteResult {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
 };
 
-// Aligns `estimate` onto `truth` (same length >= 3) with a similarity and returns the error.
-inline AteResult AteSim3(const std::vector<Eigen::Vector3d>& estimate,
-                         const std::vector<Eigen::Vector3d>& truth) {
+// Aligns `estimate` onto `truth` (same length >= 3) with a similarity (with_scale) or a rigid
+// transform and returns the error.
+inline AteResult Ate(const std::vector<Eigen::Vector3d>& estimate,
+                     const std::vector<Eigen::Vector3d>& truth, bool with_scale) {
   const int n = static_cast<int>(estimate.size());
   Eigen::Vector3d me = Eigen::Vector3d::Zero(), mt = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
@@ -41,7 +43,7 @@ inline AteResult AteSim3(const std::vector<Eigen::Vector3d>& estimate,
   if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) s(2, 2) = -1;
   AteResult r;
   r.rotation = svd.matrixU() * s * svd.matrixV().transpose();
-  r.scale = var_e > 0 ? (svd.singularValues().asDiagonal() * s).trace() / var_e : 1.0;
+  r.scale = with_scale && var_e > 0 ? (svd.singularValues().asDiagonal() * s).trace() / var_e : 1.0;
   r.translation = mt - r.scale * r.rotation * me;
   double sum = 0;
   for (int i = 0; i < n; ++i) {
@@ -51,6 +53,15 @@ inline AteResult AteSim3(const std::vector<Eigen::Vector3d>& estimate,
   }
   r.rmse_m = std::sqrt(sum / n);
   return r;
+}
+
+inline AteResult AteSim3(const std::vector<Eigen::Vector3d>& estimate,
+                         const std::vector<Eigen::Vector3d>& truth) {
+  return Ate(estimate, truth, true);
+}
+inline AteResult AteSe3(const std::vector<Eigen::Vector3d>& estimate,
+                        const std::vector<Eigen::Vector3d>& truth) {
+  return Ate(estimate, truth, false);
 }
 
 // Length of a polyline.

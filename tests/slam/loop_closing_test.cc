@@ -11,6 +11,7 @@
 
 #include "evp/render/flight_path.h"
 #include "evp/slam/system/slam.h"
+#include "ate_util.h"
 #include "rendered_flight.h"
 
 namespace evp::slam {
@@ -18,8 +19,6 @@ namespace {
 
 // A circle of radius 10 m at 12 m over procedural ground, 1.2 laps at 3 m/s, 10 Hz.
 test::RenderedFlight MakeCircleFlight() {
-  test::RenderedFlight f;
-  f.camera = render::CameraIntrinsics();
   render::GroundOptions g;
   g.metres_per_px = 0.02;
   g.procedural.size_px = 3072;
@@ -27,13 +26,11 @@ test::RenderedFlight MakeCircleFlight() {
   // No crop rows: their 0.75 m period can alias the loop transform by one row period (a known
   // limitation, see loop/loop_closer.h).
   g.procedural.row_contrast = 0.0;
-  auto ground = render::GroundTexture::Load(g);
   render::RenderOptions ro;
-  ro.camera = f.camera;
+  ro.camera = render::CameraIntrinsics();
   ro.noise_sigma = 1.5;
   ro.motion_blur = false;
   ro.seed = 7;
-  render::Renderer renderer(ground, ro);
   render::FlightPathOptions p;
   p.type = "circle";
   p.altitude_m = 12.0;
@@ -43,47 +40,8 @@ test::RenderedFlight MakeCircleFlight() {
   p.circle.laps = 1.2;
   p.seed = 7;
   const render::FlightPath path(p);
-  const Eigen::Isometry3d body_from_camera = render::DownwardBodyFromCamera();
-  const int frames = static_cast<int>(path.duration_s() / 0.1);
-  for (int i = 0; i < frames; ++i) {
-    const Eigen::Isometry3d wb = path.At(0.1 * i).world_from_body;
-    const Eigen::Isometry3d wc = wb * body_from_camera;
-    render::RenderRequest req;
-    req.world_from_camera = wc;
-    req.frame_index = static_cast<uint64_t>(i);
-    f.images.push_back(renderer.Render(req));
-    f.utime_us.push_back(1000000 + 100000 * static_cast<int64_t>(i));
-    f.world_from_camera.push_back(wc);
-    f.world_from_body.push_back(wb);
-  }
-  return f;
-}
-
-// RMS position error after a rigid (SE(3)) alignment of `est` onto `truth`.
-double AteSe3(const std::vector<Eigen::Vector3d>& est, const std::vector<Eigen::Vector3d>& truth) {
-  const int n = static_cast<int>(est.size());
-  Eigen::Vector3d me = Eigen::Vector3d::Zero(), mt = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n; ++i) {
-    me += est[i];
-    mt += truth[i];
-  }
-  me /= n;
-  mt /= n;
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (int i = 0; i < n; ++i) cov += (truth[i] - mt) * (est[i] - me).transpose();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d s = Eigen::Matrix3d::Identity();
-  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) s(2, 2) = -1;
-  const Eigen::Matrix3d r = svd.matrixU() * s * svd.matrixV().transpose();
-  double sum = 0;
-  for (int i = 0; i < n; ++i) {
-    const double e2 = (r * (est[i] - me) + mt - truth[i]).squaredNorm();
-    sum += e2;
-    if (std::getenv("EVP_TEST_VERBOSE") && i % 40 == 0) {
-      std::printf("  pose %d error %.3f m\n", i, std::sqrt(e2));
-    }
-  }
-  return std::sqrt(sum / n);
+  return test::RenderedFlight::Render(g, ro, static_cast<int>(path.duration_s() / 0.1),
+                                      [&](double t) { return path.At(t).world_from_body; });
 }
 
 struct LoopRun {
@@ -121,7 +79,7 @@ LoopRun Fly(const test::RenderedFlight& f, bool loop) {
     truth.push_back(f.world_from_camera[frame_of.at(e.utime_us)].translation());
   }
   out.final_positions = est;
-  out.ate_m = est.size() >= 3 ? AteSe3(est, truth) : 1e9;
+  out.ate_m = est.size() >= 3 ? test::AteSe3(est, truth).rmse_m : 1e9;
   out.closures = slam.counters().Get("loop.closures");
   out.detected = slam.counters().Get("loop.detected");
   out.rejected = slam.counters().Get("loop.rejected");

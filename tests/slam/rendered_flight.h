@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -24,37 +25,17 @@ struct RenderedFlight {
   std::vector<Eigen::Isometry3d> world_from_body;
   render::CameraIntrinsics camera;
 
-  // Frames 10 Hz, body at `altitude_m` moving along a gentle S-curve at `speed_m_s`, with a
-  // small roll/pitch wobble.
-  static RenderedFlight Make(int frames, double altitude_m = 12.0, double speed_m_s = 1.5,
-                             uint64_t seed = 3) {
+  // `frames` images at 10 Hz (times from 1 s) of the downward camera on a body whose pose at
+  // t seconds is world_from_body_at(t).
+  static RenderedFlight Render(const render::GroundOptions& ground_options,
+                               const render::RenderOptions& render_options, int frames,
+                               const std::function<Eigen::Isometry3d(double)>& world_from_body_at) {
     RenderedFlight f;
-    f.camera = render::CameraIntrinsics();  // 640 x 380, fx 420
-    render::GroundOptions g;
-    g.metres_per_px = 0.02;
-    g.procedural.size_px = 3072;
-    g.procedural.seed = seed;
-    g.border = "reflect";
-    auto ground = render::GroundTexture::Load(g);
-    render::RenderOptions ro;
-    ro.camera = f.camera;
-    ro.noise_sigma = 1.0;
-    ro.motion_blur = false;
-    ro.seed = seed;
-    render::Renderer renderer(ground, ro);
+    f.camera = render_options.camera;
+    render::Renderer renderer(render::GroundTexture::Load(ground_options), render_options);
     const Eigen::Isometry3d body_from_camera = render::DownwardBodyFromCamera();
     for (int i = 0; i < frames; ++i) {
-      const double t = 0.1 * i;
-      const double x = -10.0 + speed_m_s * t;
-      const double y = 1.5 * std::sin(0.15 * t);
-      const double yaw = std::atan2(1.5 * 0.15 * std::cos(0.15 * t), speed_m_s) + 0.2;
-      const double roll = 0.02 * std::sin(1.3 * t), pitch = 0.02 * std::cos(0.9 * t);
-      Eigen::Isometry3d wb = Eigen::Isometry3d::Identity();
-      wb.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                     Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                     Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                        .toRotationMatrix();
-      wb.translation() = Eigen::Vector3d(x, y, altitude_m + 0.05 * std::sin(0.7 * t));
+      const Eigen::Isometry3d wb = world_from_body_at(0.1 * i);
       const Eigen::Isometry3d wc = wb * body_from_camera;
       render::RenderRequest req;
       req.world_from_camera = wc;
@@ -65,6 +46,35 @@ struct RenderedFlight {
       f.world_from_body.push_back(wb);
     }
     return f;
+  }
+
+  // Frames 10 Hz, body at `altitude_m` moving along a gentle S-curve at `speed_m_s`, with a
+  // small roll/pitch wobble.
+  static RenderedFlight Make(int frames, double altitude_m = 12.0, double speed_m_s = 1.5,
+                             uint64_t seed = 3) {
+    render::GroundOptions g;
+    g.metres_per_px = 0.02;
+    g.procedural.size_px = 3072;
+    g.procedural.seed = seed;
+    g.border = "reflect";
+    render::RenderOptions ro;
+    ro.camera = render::CameraIntrinsics();  // 640 x 380, fx 420
+    ro.noise_sigma = 1.0;
+    ro.motion_blur = false;
+    ro.seed = seed;
+    return Render(g, ro, frames, [&](double t) {
+      const double x = -10.0 + speed_m_s * t;
+      const double y = 1.5 * std::sin(0.15 * t);
+      const double yaw = std::atan2(1.5 * 0.15 * std::cos(0.15 * t), speed_m_s) + 0.2;
+      const double roll = 0.02 * std::sin(1.3 * t), pitch = 0.02 * std::cos(0.9 * t);
+      Eigen::Isometry3d wb = Eigen::Isometry3d::Identity();
+      wb.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                     Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                        .toRotationMatrix();
+      wb.translation() = Eigen::Vector3d(x, y, altitude_m + 0.05 * std::sin(0.7 * t));
+      return wb;
+    });
   }
 
   // Telemetry at the image times (range along body -z to the ground z = 0).

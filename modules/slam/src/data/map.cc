@@ -349,7 +349,8 @@ void Map::ScaleAfter(KeyFrameId anchor, const std::function<double(KeyFrameId)>&
       continue;
     }
     const double s = scale_of(id);
-    const Eigen::Vector3d c_new = previous ? Eigen::Vector3d(previous_new + s * (c - previous->CenterInWorld())) : c;
+    const Eigen::Vector3d c_new =
+        previous ? Eigen::Vector3d(previous_new + s * (c - previous->CenterInWorld())) : c;
     moves[id] = {c, c_new, s};
     previous = kf;
     previous_new = c_new;
