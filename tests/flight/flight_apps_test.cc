@@ -101,4 +101,22 @@ TEST(FlightApps, MissionCommandsOverMulticastAndCleanStop) {
   EXPECT_NE(events.find("-> LANDING"), std::string::npos) << events;
 }
 
+TEST(FlightApps, FlyMissionRefusesABadSettleTimeBeforeSendingAnything) {
+  EVP_REQUIRE_NETNS();  // were the check missing, evp-mission would talk over multicast
+  setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7667?ttl=0", 1);
+  const std::string file = ::testing::TempDir() + "/evp_fly_mission_out.txt";
+  for (const char* bad : {"abc", "-1", "nan", "4s", "1e3"}) {
+    const std::string cmd = "EVP_VISION_SETTLE_S='" + std::string(bad) + "' PATH=" + Bin("") +
+                            ":$PATH " + Bin("evp-fly-mission") + " > " + file + " 2>&1";
+    const int rc = std::system(cmd.c_str());
+    const std::string out = Slurp(file);
+    ASSERT_TRUE(WIFEXITED(rc));
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << bad << ": " << out;
+    EXPECT_NE(out.find("EVP_VISION_SETTLE_S must be a number of seconds >= 0, got '" +
+                       std::string(bad) + "'"),
+              std::string::npos)
+        << out;
+  }
+}
+
 }  // namespace
