@@ -47,13 +47,14 @@ test::RenderedFlight MakeCircleFlight() {
 struct LoopRun {
   double ate_m = 0;
   int tracked = 0;
-  int64_t closures = 0, detected = 0, rejected = 0, resets = 0;
+  int64_t closures = 0, detected = 0, rejected = 0, resets = 0, implausible = 0;
   std::vector<double> loop_ms;
   std::vector<Eigen::Vector3d> final_positions;
 };
 
-LoopRun Fly(const test::RenderedFlight& f, bool loop) {
+LoopRun Fly(const test::RenderedFlight& f, bool loop, const LoopOptions* loop_options = nullptr) {
   SlamOptions o = f.Options();
+  if (loop_options) o.loop = *loop_options;
   o.loop.enabled = loop;  // off by default (loop.enabled)
   // Vision-only map (as ORB-SLAM): with the attitude prior (world.attitude_prior_sigma_deg) the
   // open-loop error of this flight falls from 0.088 to 0.064 m and closing the loop currently
@@ -83,6 +84,7 @@ LoopRun Fly(const test::RenderedFlight& f, bool loop) {
   out.closures = slam.counters().Get("loop.closures");
   out.detected = slam.counters().Get("loop.detected");
   out.rejected = slam.counters().Get("loop.rejected");
+  out.implausible = slam.counters().Get("loop.rejected.implausible_correction");
   out.resets = slam.counters().Get("resets");
   out.loop_ms = slam.LoopDurationsMs();
   if (std::getenv("EVP_TEST_VERBOSE")) {
@@ -138,6 +140,22 @@ TEST_F(LoopClosingTest, SyncModeIsDeterministic) {
     worst = std::max(worst, (a.final_positions[i] - b.final_positions[i]).norm());
   }
   EXPECT_LT(worst, 1e-6);
+}
+
+TEST_F(LoopClosingTest, ACorrectionLargerThanTheDriftBoundIsRejected) {
+  // The loop above moves its keyframe about 0.24 m after some 75 m of path; with a bound of
+  // 0.05 m + 0.1 % of the path (0.13 m) that is implausible, and no loop is closed.
+  LoopOptions tight;
+  tight.max_correction_m = 0.05;
+  tight.max_correction_path_fraction = 0.001;
+  const LoopRun r = Fly(*flight_, true, &tight);
+  std::printf("tight bound: %ld closed, %ld detected, %ld rejected as implausible\n",
+              static_cast<long>(r.closures), static_cast<long>(r.detected),
+              static_cast<long>(r.implausible));
+  EXPECT_GE(On().closures, 1);
+  EXPECT_EQ(r.closures, 0);
+  EXPECT_GE(r.implausible, 1);
+  EXPECT_EQ(r.resets, 0);
 }
 
 }  // namespace

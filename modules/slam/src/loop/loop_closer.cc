@@ -297,7 +297,29 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
     *why = "guided_inliers";
     return false;
   }
+  // Plausibility: the correction is the drift accumulated since the loop keyframe, which in a
+  // metric map is a small fraction of the path flown in between; a repeating texture (tiles,
+  // crop rows) can fit a transform one period off, which this rejects.
+  const double correction_m =
+      (cam_from_world->inverse().translation() - kf->CenterInWorld()).norm();
+  if (correction_m > options_.max_correction_m +
+                         options_.max_correction_path_fraction * PathLength(cand_id, kf_id)) {
+    *why = "implausible_correction";
+    return false;
+  }
   return true;
+}
+
+double LoopCloser::PathLength(KeyFrameId from, KeyFrameId to) const {
+  double length = 0;
+  const KeyFrame* previous = nullptr;
+  for (KeyFrameId id : map_->KeyFrameIds()) {
+    if (id < from || id > to) continue;
+    const KeyFrame* k = map_->keyframe(id);
+    if (previous) length += (k->CenterInWorld() - previous->CenterInWorld()).norm();
+    previous = k;
+  }
+  return length;
 }
 
 int LoopCloser::FuseInto(KeyFrameId target_id, const std::vector<MapPointId>& points) {

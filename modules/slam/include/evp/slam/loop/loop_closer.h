@@ -56,6 +56,13 @@ struct LoopOptions {
   /// Loop fusion skips points seen under a larger angle from their mean viewing direction
   /// (ORB-SLAM2's Fuse: 60 deg), cosine.
   double fuse_min_view_cos = 0.5;
+  /// A loop whose correction moves the current keyframe farther than max_correction_m plus
+  /// max_correction_path_fraction of the path flown since the loop keyframe (along the
+  /// keyframes) is rejected as implausible ("implausible_correction"): the metric map drifts far
+  /// less than that, and a texture that repeats (floor tiles, crop rows) can yield a transform
+  /// one period off. Map units (m with telemetry); a fraction of the path, 0-1.
+  double max_correction_m = 0.3;
+  double max_correction_path_fraction = 0.01;
   PoseGraphOptions pose_graph;
 
   template <class V>
@@ -73,6 +80,8 @@ struct LoopOptions {
     v("guided_radius_multiplier", guided_radius_multiplier, "");
     v("strong_covisibility", strong_covisibility, "points");
     v("fuse_min_view_cos", fuse_min_view_cos, "cosine");
+    v("max_correction_m", max_correction_m, "m");
+    v("max_correction_path_fraction", max_correction_path_fraction, "fraction");
     v("pose_graph", pose_graph, "");
   }
   void Check() const {
@@ -88,6 +97,8 @@ struct LoopOptions {
     EVP_CONFIG_CHECK(strong_covisibility >= 1, "loop.strong_covisibility >= 1");
     EVP_CONFIG_CHECK(fuse_min_view_cos >= -1 && fuse_min_view_cos <= 1,
                      "loop.fuse_min_view_cos in [-1, 1]");
+    EVP_CONFIG_CHECK(max_correction_m >= 0 && max_correction_path_fraction >= 0,
+                     "loop.max_correction_m and max_correction_path_fraction >= 0");
     pose_graph.Check();
   }
 };
@@ -144,6 +155,8 @@ class LoopCloser {
                const std::vector<MapPointId>& matches, const std::vector<MapPointId>& loop_points,
                LoopResult* result);
   int FuseInto(KeyFrameId target, const std::vector<MapPointId>& points);
+  /// Length of the path through the keyframes with ids in [from, to], in id order.
+  double PathLength(KeyFrameId from, KeyFrameId to) const;
 
   LoopOptions options_;
   PlaceOptions place_;
