@@ -19,6 +19,9 @@ every figure measured). Sections:
 - scaling: tracking time and memory against flight length (one 10-minute rendered flight,
   bench/scenarios/long_flight.yaml, per-frame timeline; windows ending at 1, 5, 10 min) and
   against the number of features (500, 1000, 2000 on its first minute).
+- loop: loop closing on (bench/loop_closing.yaml; off by default): 3 async runs (--quick 1) of
+  each rendered scenario: loops closed, wall time per closed loop and per keyframe, ATE beside
+  the accuracy runs' (loop closing off).
 - camera: bench/camera_bench.sh (evp-camera publish rate and CPU, LCM image latency).
 The machine (cores, model, memory) and the load average during the run are recorded; CPU time
 is given beside wall time because the machine may be shared.
@@ -56,7 +59,9 @@ LONG_FLIGHT = "bench/scenarios/long_flight.yaml"
 KITTI_CONFIG = "config/sim/slam_kitti.yaml"  # the maintained KITTI settings (2000 features, forward camera)
 # Datasets with one extra sync run (local mapping inline: mapping time per keyframe, CPU per frame).
 SYNC_SETS = ("paved_square", "kitti07")
-SECTIONS = ["accuracy", "latency", "scaling", "camera"]
+# Runs per rendered scenario of the loop section (loop closing on).
+LOOP_RUNS = 3
+SECTIONS = ["accuracy", "loop", "latency", "scaling", "camera"]
 
 
 def length_windows(rows, quick):
@@ -331,6 +336,53 @@ class Suite:
             })
         self.results["accuracy"] = rows
 
+    def loop(self):
+        """Loop closing on, on each rendered scenario: loops closed, time, ATE."""
+        a = self.a
+        cfg = ["--config", os.path.join(ROOT, "bench", "loop_closing.yaml")]
+        rows = []
+        for name, scenario, _, _ in SCENARIOS:
+            if a.scenarios and name not in a.scenarios:
+                continue
+            ds = self.render(name, scenario, 300 if a.quick else None)
+            if not ds:
+                continue
+            work = os.path.join(a.work, "loop", name)
+            runs = []
+            for k in range(1 if a.quick else LOOP_RUNS):
+                s = self.slam_run(f"loop{k}", ds, work, "async", cfg)
+                if not s:
+                    continue
+                e = self.ate(["--gt", os.path.join(ds, "groundtruth.txt")], s["trajectory"], "se3",
+                             os.path.join(work, f"loop{k}_ate.json"))
+                if not e:
+                    continue
+                runs.append({"stats": s, "ate": e})
+                self.say(f"{name} loop run {k}: ATE {e['rmse_m']:.3f} m (se3), "
+                         f"{s.get('loop_closures', 0)} loops closed, loop ms median "
+                         f"{s.get('loop_ms_median')}, tracked {s['frames_tracked']}/{s['frames']}, "
+                         f"{s.get('resets', 0)} resets")
+            if not runs:
+                continue
+            st = [r["stats"] for r in runs]
+            closed_ms = [x["loop_ms_median"] for x in st if x.get("loop_ms_median") is not None]
+            max_ms = [x["loop_ms_max"] for x in st if x.get("loop_ms_max") is not None]
+            rows.append({
+                "name": name, "runs": len(runs),
+                "rmse_median_m": statistics.median(r["ate"]["rmse_m"] for r in runs),
+                "rmse_all_m": [r["ate"]["rmse_m"] for r in runs],
+                "closures_all": [x.get("loop_closures", 0) for x in st],
+                "detected_median": statistics.median(x.get("loop_detected", 0) for x in st),
+                "rejected_by_reason": [x.get("loop_rejected_by_reason", {}) for x in st],
+                "resets_all": [x.get("resets", 0) for x in st],
+                "tracked_percent_median": statistics.median(
+                    100.0 * x["frames_tracked"] / max(1, x["frames"]) for x in st),
+                "loop_ms_median": statistics.median(closed_ms) if closed_ms else None,
+                "loop_ms_max": max(max_ms) if max_ms else None,
+                "loop_keyframe_ms_mean": statistics.median(
+                    x.get("loop_keyframe_ms_mean", float("nan")) for x in st)})
+        self.results["loop"] = rows
+
     def latency(self):
         a = self.a
         ds = self.long_dataset()
@@ -480,7 +532,7 @@ class Suite:
         for n in self.notes:
             w(f"> Note: {n}\n")
         measured = r.get("measured", {})
-        if len(set(measured.values())) > 1:
+        if r.get("kept"):
             w("> The sections were measured at different times (`--only` reruns some and keeps "
               "the others): " + "; ".join(f"{k}: {v}" for k, v in measured.items()) + ".\n")
         acc = r.get("accuracy", [])
@@ -565,24 +617,35 @@ class Suite:
                 w("\nLocal mapping per keyframe by step (async runs, mean ms, library counters): " +
                   "; ".join(n + ": " + ", ".join(f"{k} {v:.1f}" for k, v in sorted(st.items()))
                             for n, st in steps) + ".")
-            w("\n### Loop closing (evp-slam-run, async runs)\n")
-            w("Loop closing runs in its own thread after local mapping of each keyframe: detection "
-              "(bag of words, group consistency) for every keyframe, and for a detected loop the "
-              "SE(3) transform, fusion and essential-graph optimisation with the map locked. "
-              "Loops closed per run (median), wall time of one closed loop in ms (median over the "
-              "runs of each run's median, and the largest), and the mean loop-closing step per "
-              "keyframe in ms (detection included).\n")
-            w("| dataset | loops closed (median per run) | loop ms median | loop ms max | "
-              "loop step ms / keyframe mean |")
-            w("|---|---|---|---|---|")
-            def fmt(v):
-                return "-" if v is None or v != v else f"{v:.1f}"
-            for x in acc:
-                w(f"| {x['name']} | {x.get('loop_closures_median', 0):g} | "
-                  f"{fmt(x.get('loop_ms_median'))} | {fmt(x.get('loop_ms_max'))} | "
-                  f"{fmt(x.get('loop_keyframe_ms_mean'))} |")
             w("\nGoals (issue 3): median tracking at most 12 ms at 640x380 with 1000 features with "
               "local mapping running; at most 20 ms on the KITTI frames (ORB-SLAM2: about 21 ms).\n")
+        loops = r.get("loop", [])
+        if loops:
+            def fmt(v):
+                return "-" if v is None or v != v else f"{v:.1f}"
+            off = {x["name"]: x["rmse_median_m"] for x in acc}
+            w("### Loop closing (evp-slam-run, async, `bench/loop_closing.yaml`)\n")
+            w(f"Loop closing is off by default (`loop.enabled`); these are {loops[0]['runs']} async "
+              "runs of each rendered flight with it on. It runs in its own thread after local "
+              "mapping of each keyframe: detection (bag of words, group consistency) for every "
+              "keyframe, and for a detected loop the SE(3) transform, fusion and essential-graph "
+              "optimisation with the map locked. ATE RMSE (SE(3), median of the runs) beside the "
+              "accuracy runs' with loop closing off; loops closed in each run; wall time of one "
+              "closed loop (median over the runs of each run's median, and the largest); the mean "
+              "loop-closing step per keyframe, detection included.\n")
+            w("| dataset | ATE on, m (runs) | ATE off, m | loops closed per run | resets per run | "
+              "tracked | loop ms median | loop ms max | loop step ms / keyframe |")
+            w("|---|---|---|---|---|---|---|---|---|")
+            for x in loops:
+                o = off.get(x["name"])
+                w(f"| {x['name']} | **{x['rmse_median_m']:.3f}** ("
+                  f"{', '.join(f'{v:.3f}' for v in x['rmse_all_m'])}) | "
+                  f"{'-' if o is None else f'{o:.3f}'} | "
+                  f"{', '.join(str(c) for c in x['closures_all'])} | "
+                  f"{', '.join(str(c) for c in x['resets_all'])} | "
+                  f"{x['tracked_percent_median']:.1f} % | {fmt(x['loop_ms_median'])} | "
+                  f"{fmt(x['loop_ms_max'])} | {fmt(x['loop_keyframe_ms_mean'])} |")
+            w("")
         lat = r.get("latency")
         if lat and "listener" in lat:
             L = lat["listener"]
@@ -727,6 +790,7 @@ class Suite:
                 for name in SECTIONS:
                     if name not in sections and name in old:
                         self.results[name] = old[name]
+                        self.results.setdefault("kept", []).append(name)
                         self.results.setdefault("measured", {})[name] = \
                             old.get("measured", {}).get(name, old.get("finished", "?"))
         commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
