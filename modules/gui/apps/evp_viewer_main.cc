@@ -1,4 +1,5 @@
 // evp-viewer: the base-station viewer (3D scene, plots, link events, keyboard commands).
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -77,11 +78,23 @@ int main(int argc, char** argv) {
     std::cout << "# evp-viewer effective configuration\n"
               << evp::OptionsToYaml(options) << std::endl;
     const evp::StopToken stop = evp::InstallShutdownHandlers();
-    evp::gui::ViewerApp app(options);
     if (!args.snapshot.empty()) {
+      evp::gui::ViewerApp app(options);
       return app.RunSnapshot(stop, args.snapshot, args.after_s < 0 ? 5.0 : args.after_s);
     }
-    return app.RunWindow(stop);
+    int rc = 0;
+    {
+      evp::gui::ViewerApp app(options);
+      rc = app.RunWindow(stop);
+    }
+    // MRPT's wx GUI thread outlives main: its static shutdown at exit races that thread's request
+    // queue (seen under load: "double free or corruption" in WxSubsystem::popPendingWxRequest on
+    // the wx thread while ~CAuxWxSubsystemShutdowner ran in __cxa_finalize). The window is closed
+    // and everything of ours is destroyed: flush and leave without the libraries' static
+    // destructors.
+    spdlog::shutdown();
+    std::fflush(nullptr);
+    std::_Exit(rc);
   } catch (const evp::ConfigError& e) {
     std::cerr << "evp-viewer: " << e.what() << "\n" << kUsage;
     return 2;

@@ -10,6 +10,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <deque>
+#include <mutex>
+#include <vector>
 
 #include "evp/common/channels.h"
 #include "evp/common/log.h"
@@ -18,12 +21,21 @@
 namespace evp::gui {
 namespace {
 
-// Tracks the window size (the panels are drawn pixel-exact at it). Called on MRPT's GUI thread.
-class WindowSizeObserver : public mrpt::system::CObserver {
+// Tracks the window size (the panels are drawn pixel-exact at it) and queues the keys pressed,
+// so that none is lost when two come within one render period (MRPT's keyHit() keeps only the
+// last). Called on MRPT's GUI thread.
+class WindowObserver : public mrpt::system::CObserver {
  public:
-  WindowSizeObserver(int width, int height) : width_(width), height_(height) {}
+  WindowObserver(int width, int height) : width_(width), height_(height) {}
   int width() const { return width_; }
   int height() const { return height_; }
+  /// The keys pressed since the last call, oldest first.
+  std::vector<int> TakeKeys() {
+    std::lock_guard<std::mutex> lock(keys_mutex_);
+    std::vector<int> out(keys_.begin(), keys_.end());
+    keys_.clear();
+    return out;
+  }
 
  protected:
   void OnEvent(const mrpt::system::mrptEvent& e) override {
@@ -33,11 +45,18 @@ class WindowSizeObserver : public mrpt::system::CObserver {
         width_ = static_cast<int>(r.new_width);
         height_ = static_cast<int>(r.new_height);
       }
+    } else if (e.isOfType<mrpt::gui::mrptEventWindowChar>()) {
+      const auto& c = static_cast<const mrpt::gui::mrptEventWindowChar&>(e);
+      std::lock_guard<std::mutex> lock(keys_mutex_);
+      if (keys_.size() < kMaxQueuedKeys) keys_.push_back(c.char_code);
     }
   }
 
  private:
+  static constexpr std::size_t kMaxQueuedKeys = 64;
   std::atomic<int> width_, height_;
+  std::mutex keys_mutex_;
+  std::deque<int> keys_;
 };
 
 }  // namespace
@@ -134,7 +153,7 @@ int ViewerApp::RunWindow(const StopToken& stop) {
     spdlog::error("cannot open the window on display {}", display);
     return 1;
   }
-  WindowSizeObserver size(w.width, w.height);
+  WindowObserver size(w.width, w.height);
   size.observeBegin(*win);
   win->setMinRange(0.05f);
   win->setMaxRange(20000.0f);
@@ -152,8 +171,7 @@ int ViewerApp::RunWindow(const StopToken& stop) {
     const int64_t now = WallTimeUs();
     model_.Tick(now);
     bool refit = false;
-    if (win->keyHit()) {
-      const int key = win->getPushedKey();
+    for (const int key : size.TakeKeys()) {
       if (auto type = CommandForKey(key)) {
         SendCommand(*type);
       } else if (key == 'f' || key == 'F') {
