@@ -329,6 +329,11 @@ void Map::Transform(double s, const Eigen::Isometry3d& new_from_old) {
   }
 }
 
+KeyFrameId Map::AnchorKeyFrame(const MapPoint& point) const {
+  if (keyframes_.count(point.reference_keyframe)) return point.reference_keyframe;
+  return point.observations.empty() ? KeyFrameId() : point.observations.begin()->first;
+}
+
 void Map::ScaleAfter(KeyFrameId anchor, const std::function<double(KeyFrameId)>& scale_of) {
   // Old and new centre of every keyframe that moves, walking the chain from the newest
   // keyframe at or before the anchor; with none, the first keyframe is scaled about itself.
@@ -356,12 +361,7 @@ void Map::ScaleAfter(KeyFrameId anchor, const std::function<double(KeyFrameId)>&
     previous_new = c_new;
   }
   for (auto& [id, mp] : points_) {
-    KeyFrameId ref = mp->reference_keyframe;
-    if (!keyframes_.count(ref)) {
-      if (mp->observations.empty()) continue;
-      ref = mp->observations.begin()->first;
-    }
-    auto it = moves.find(ref);
+    auto it = moves.find(AnchorKeyFrame(*mp));
     if (it == moves.end()) continue;
     const Move& m = it->second;
     mp->position_in_world = m.new_center + m.scale * (mp->position_in_world - m.old_center);

@@ -443,12 +443,7 @@ void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isom
     }
     for (MapPointId id : map_->PointIds()) {
       MapPoint* mp = map_->mutable_point(id);
-      KeyFrameId ref = mp->reference_keyframe;
-      if (!new_from_before.count(ref)) {
-        if (mp->observations.empty()) continue;
-        ref = mp->observations.begin()->first;
-      }
-      auto it = new_from_before.find(ref);
+      auto it = new_from_before.find(map_->AnchorKeyFrame(*mp));
       if (it == new_from_before.end()) continue;
       mp->position_in_world = it->second * mp->position_in_world;
       map_->UpdateNormalAndDepth(id);

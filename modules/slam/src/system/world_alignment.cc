@@ -152,15 +152,14 @@ std::optional<ScaleRamp> WorldAligner::CorrectDrift(Map* map, KeyFrameId kf_id) 
   const Eigen::Vector3d c = kf->CenterInWorld();
   std::vector<double> below;
   // The neighbourhood starts at the oldest keyframe the keyframe's points move with
-  // (Map::ScaleAfter's rule) or it is covisible with.
+  // (Map::AnchorKeyFrame) or it is covisible with.
   KeyFrameId oldest = kf_id;
   for (MapPointId id : kf->points) {
     const MapPoint* mp = map->point(id);
     if (!mp) continue;
     if (mp->position_in_world.z() < c.z()) below.push_back(c.z() - mp->position_in_world.z());
-    KeyFrameId ref = mp->reference_keyframe;
-    if (!map->HasKeyFrame(ref) && !mp->observations.empty()) ref = mp->observations.begin()->first;
-    if (map->HasKeyFrame(ref)) oldest = std::min(oldest, ref);
+    const KeyFrameId anchor = map->AnchorKeyFrame(*mp);
+    if (anchor.valid()) oldest = std::min(oldest, anchor);
   }
   if (!kf->covisibility.empty()) oldest = std::min(oldest, kf->covisibility.begin()->first);
   if (static_cast<int>(below.size()) < options_.drift_min_points) return std::nullopt;

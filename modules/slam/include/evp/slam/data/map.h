@@ -71,10 +71,14 @@ class Map {
   /// recorded poses of erased keyframes. `new_from_old` maps old world coordinates to new ones.
   void Transform(double scale, const Eigen::Isometry3d& new_from_old);
 
+  /// The keyframe a point moves with when keyframes are corrected: its reference keyframe, or
+  /// its oldest observer when that one was erased; invalid for a point without observations.
+  KeyFrameId AnchorKeyFrame(const MapPoint& point) const;
+
   /// Rescales the map after keyframe `anchor` only, along the keyframe chain (ids in increasing
   /// order, which is time order): each later keyframe's centre offset from the previous one is
   /// multiplied by scale_of(its id); a point moves with its reference keyframe (its first alive
-  /// observer when that one is gone), scaled about it; an erased keyframe's recorded offset from
+  /// observer when that one is gone: AnchorKeyFrame), scaled about it; an erased keyframe's recorded offset from
   /// its parent is multiplied by scale_of(its id). Rotations do not change. Keyframes up to
   /// `anchor` and the points they hold stay where they are; with none, the first keyframe keeps
   /// its centre and the rest scale about it. scale_of must be positive.
