@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include "evp/common/options.h"
+#include "evp/slam/loop/loop_closer.h"
 #include "evp/slam/optimize/bundle_adjustment.h"
+#include "evp/slam/system/slam_options.h"
 #include "evp/slam/optimize/pose_optimizer.h"
 #include "evp/slam/solve/pnp.h"
 #include "evp/slam/solve/triangulation.h"
@@ -46,6 +48,22 @@ TEST(GeometryOptions, ReadFromYamlStrictly) {
   EXPECT_THROW(ReadOptions(ParseYaml("confidence: 1.5\n", "t"), "pnp", &pnp), ConfigError);
   TriangulationOptions tri;
   EXPECT_THROW(ReadOptions(ParseYaml("max_cos_parallax: 0\n", "t"), "tri", &tri), ConfigError);
+}
+
+TEST(GeometryOptions, LoopBoundAndDriftCorrectionRefuseBadValues) {
+  LoopOptions loop;
+  ReadOptions(ParseYaml("max_correction_m: 0.5\nmax_correction_path_fraction: 0.02\n", "t"),
+              "loop", &loop);
+  EXPECT_DOUBLE_EQ(loop.max_correction_m, 0.5);
+  EXPECT_THROW(ReadOptions(ParseYaml("max_correction_m: -0.1\n", "t"), "loop", &loop), ConfigError);
+  EXPECT_THROW(ReadOptions(ParseYaml("max_correction_path_fraction: -1\n", "t"), "loop", &loop),
+               ConfigError);
+  EXPECT_THROW(ReadOptions(ParseYaml("fuse_min_view_cos: 2\n", "t"), "loop", &loop), ConfigError);
+  WorldOptions world;
+  EXPECT_THROW(ReadOptions(ParseYaml("drift_gain: 0\n", "t"), "world", &world), ConfigError);
+  EXPECT_THROW(ReadOptions(ParseYaml("drift_gain: 1.5\n", "t"), "world", &world), ConfigError);
+  EXPECT_THROW(ReadOptions(ParseYaml("drift_min_error: -0.01\n", "t"), "world", &world),
+               ConfigError);
 }
 
 }  // namespace
