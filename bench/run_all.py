@@ -3,14 +3,15 @@
 
   bench/run-all [--quick] [--build build] [--runs N] [--work DIR] [--out docs/BENCHMARKS.md]
                 [--figures docs/images/bench] [--only accuracy speed latency scaling camera]
-                [--scenarios NAME ...] [--loop-closing]
+                [--scenarios NAME ...] [--loop-closing] [--pace camera|unpaced]
 
 Writes docs/BENCHMARKS.md (tables) and the figures in docs/images/bench/ (plus results.json,
 every figure measured). Sections:
 - accuracy: the seed's three field tests as rendered scenarios (config/scenarios/*.yaml,
   evp-render-flight, telemetry with altitude: metric, aligned SE(3) only) and the crop-rows
   flight, plus the real KITTI-07 frames (../shared/data/kitti07, Sim(3)); each N runs of
-  evp-slam-run (async local mapping, as evp-slam runs it; N = 5, --quick 1), median and
+  evp-slam-run (async local mapping, as evp-slam runs it, images at the camera rate with
+  --realtime unless --pace unpaced; N = 5, --quick 1), median and
   min-max of the ATE RMSE, frames tracked, and the seed's figure beside ours.
 - speed: tracking time per frame (median, p95) from those runs (640x380, 1000 features;
   KITTI 2000 features), local mapping per keyframe from one sync run each (inline, timed),
@@ -165,8 +166,9 @@ class Suite:
         self.say(f"rendered {name} in {wall:.0f} s")
         return out
 
-    def slam_run(self, tag, dataset, work, threading_mode, extra=(), timeline=False):
-        """One evp-slam-run; returns the stats dict (None on failure, recorded)."""
+    def slam_run(self, tag, dataset, work, threading_mode, extra=(), timeline=False, paced=False):
+        """One evp-slam-run; returns the stats dict (None on failure, recorded). paced: with
+        --pace camera, images are handed over at the camera rate (evp-slam-run --realtime)."""
         os.makedirs(work, exist_ok=True)
         traj = os.path.join(work, f"{tag}_trajectory.txt")
         stats = os.path.join(work, f"{tag}_stats.json")
@@ -188,6 +190,8 @@ class Suite:
                *extra]
         if timeline:
             cmd += ["--timeline", os.path.join(work, f"{tag}_timeline.csv")]
+        if paced and self.a.pace == "camera":
+            cmd += ["--realtime"]
         log = os.path.join(work, f"{tag}_slam.log")
         code, wall = self.run(cmd, log)
         if code != 0 or not os.path.exists(traj) or not os.path.exists(stats):
@@ -246,7 +250,7 @@ class Suite:
             work = os.path.join(a.work, "accuracy", name)
             runs = []
             for k in range(a.runs):
-                s = self.slam_run(f"async{k}", ds, work, "async", extra)
+                s = self.slam_run(f"async{k}", ds, work, "async", extra, paced=True)
                 if not s:
                     continue
                 e = self.ate(gt, s["trajectory"], align, os.path.join(work, f"async{k}_ate.json"))
@@ -275,7 +279,7 @@ class Suite:
                      f"{len(runs)} (median ATE)", plane="xz" if name == "kitti07" else None)
             length = best["ate"]["gt_length_m"]
             rows.append({
-                "name": name, "what": what, "align": align, "runs": len(runs),
+                "name": name, "what": what, "align": align, "runs": len(runs), "pace": a.pace,
                 "rmse_median_m": med, "rmse_min_m": min(rmse), "rmse_max_m": max(rmse),
                 "rmse_all_m": rmse,
                 "percent_of_path": 100.0 * med / length if length > 0 else None,
@@ -350,7 +354,7 @@ class Suite:
             work = os.path.join(a.work, "loop", name)
             runs = []
             for k in range(1 if a.quick else LOOP_RUNS):
-                s = self.slam_run(f"loop{k}", ds, work, "async", cfg)
+                s = self.slam_run(f"loop{k}", ds, work, "async", cfg, paced=True)
                 if not s:
                     continue
                 e = self.ate(["--gt", os.path.join(ds, "groundtruth.txt")], s["trajectory"], "se3",
@@ -368,7 +372,7 @@ class Suite:
             closed_ms = [x["loop_ms_median"] for x in st if x.get("loop_ms_median") is not None]
             max_ms = [x["loop_ms_max"] for x in st if x.get("loop_ms_max") is not None]
             rows.append({
-                "name": name, "runs": len(runs),
+                "name": name, "runs": len(runs), "pace": a.pace,
                 "rmse_median_m": statistics.median(r["ate"]["rmse_m"] for r in runs),
                 "rmse_all_m": [r["ate"]["rmse_m"] for r in runs],
                 "closures_all": [x.get("loop_closures", 0) for x in st],
@@ -538,8 +542,13 @@ class Suite:
         acc = r.get("accuracy", [])
         if acc:
             w("## Accuracy\n")
-            w(f"ATE RMSE after alignment (evp-eval ate), median of {a.runs} runs of "
-              "`evp-slam-run --threading async` (local mapping in its own thread, as in evp-slam; "
+            paced = acc[0].get("pace", "unpaced") == "camera"
+            w(f"ATE RMSE after alignment (evp-eval ate), median of {len(acc[0].get('rmse_all_m', [])) or a.runs} runs of "
+              f"`evp-slam-run --threading async{' --realtime' if paced else ''}` (local mapping in "
+              "its own thread, as in evp-slam; "
+              + ("images handed over at the camera rate, as a live camera does; " if paced else
+                 "images as fast as the tracker takes them, so the mapper gets less time per "
+                 "frame than live; ") +
               "runs differ through thread timing) with the min - max over the runs. Rendered "
               "flights (evp-render-flight, 640x380 at 30 fps, 1000 features, altitude and "
               "attitude telemetry) are metric and aligned rigidly (SE(3), no scale); KITTI-07 "
@@ -578,7 +587,9 @@ class Suite:
             w("### Tracking and local mapping (evp-slam-run)\n")
             w("Tracking = ORB extraction + pose (motion model / reference keyframe / "
               "relocalisation + local-map search + motion-only BA) per frame, milliseconds; async "
-              "runs (local mapping running at the same time on the other core), medians over the "
+              "runs (local mapping running at the same time on the other core"
+              + (", images at the camera rate" if acc[0].get("pace", "unpaced") == "camera" else
+                 ", images unpaced") + "), medians over the "
               "runs of each run's median and p95. Local mapping per keyframe (triangulation, "
               "fusion, culling, local BA, scale-drift correction) is timed in the sync run, where "
               "it runs inline. Times are wall-clock inside the process (what a 30 fps stream sees; "
@@ -626,6 +637,7 @@ class Suite:
             off = {x["name"]: x["rmse_median_m"] for x in acc}
             w("### Loop closing (evp-slam-run, async, `bench/loop_closing.yaml`)\n")
             w(f"Loop closing is off by default (`loop.enabled`); these are {loops[0]['runs']} async "
+              + ("(camera-rate) " if loops[0].get("pace", "unpaced") == "camera" else "(unpaced) ") +
               "runs of each rendered flight with it on. It runs in its own thread after local "
               "mapping of each keyframe: detection (bag of words, group consistency) for every "
               "keyframe, and for a detected loop the SE(3) transform, fusion and essential-graph "
@@ -821,6 +833,9 @@ class Suite:
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="1 run, short sequences")
+    ap.add_argument("--pace", choices=("camera", "unpaced"), default="camera",
+                    help="async runs of the accuracy and loop sections: images at the camera "
+                         "rate (evp-slam-run --realtime, as live; default) or as fast as possible")
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--runs", type=int, default=None, help="runs per dataset (5; --quick 1)")
     ap.add_argument("--work", default=None, help="work folder (/tmp/evp-bench[-quick])")

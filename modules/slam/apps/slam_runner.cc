@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <thread>
 #include <sys/stat.h>
 
 #include "evp/camera/sources.h"
@@ -27,12 +29,14 @@ const char* kUsage =
     "                    [--keyframes OUT.txt] [--stats OUT.json] [--timeline OUT.csv]\n"
     "                    [--threading sync|async]\n"
     "                    [--load-map IN.evpmap] [--save-map OUT.evpmap]\n"
-    "                    [--max-frames N] [--no-progress] [--quiet-config]\n"
+    "                    [--max-frames N] [--realtime [SPEED]] [--no-progress] [--quiet-config]\n"
     "                    [--log-frames] [--image-channel CH] [--telemetry-channel CH]\n"
     "  --format lcmlog (auto for an LCM log file): IMAGE (JPEG or raw) and TELEMETRY events of\n"
     "  an EVP log; give the camera with --camera or --config. --telemetry-channel '' = none.\n"
     "  --load-map: start from a saved map (same camera) and relocalise in it: poses are in its\n"
-    "  world frame, no new initialisation. --save-map: write the final map after mapping ends.\n";
+    "  world frame, no new initialisation. --save-map: write the final map after mapping ends.\n"
+    "  --realtime [SPEED]: hand images over no faster than their capture times (SPEED times\n"
+    "  real time, default 1: the camera rate, as live); without it, as fast as possible.\n";
 
 bool Exists(const std::string& p) {
   struct stat st;
@@ -108,6 +112,17 @@ bool ParseRunnerArgs(int argc, char** argv, RunnerArgs* a) {
         a->max_frames = std::stoll(value());
       } catch (const std::exception&) {
         throw ConfigError("--max-frames needs an integer");
+      }
+    } else if (k == "--realtime") {
+      a->realtime_speed = 1.0;
+      if (i + 1 < argc && argv[i + 1][0] != '-') {
+        const std::string v = argv[++i];
+        char* end = nullptr;
+        const double speed = std::strtod(v.c_str(), &end);
+        if (end == v.c_str() || *end != '\0' || !std::isfinite(speed) || speed <= 0) {
+          throw ConfigError("--realtime SPEED must be a number > 0, not '" + v + "'");
+        }
+        a->realtime_speed = speed;
       }
     } else if (k == "--no-progress") {
       a->progress = false;
@@ -240,7 +255,7 @@ std::string StatsToJson(const RunStats& s) {
   }
   o << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"cpu_s\": " << s.cpu_s
     << ",\n  \"peak_rss_mb\": " << s.peak_rss_mb << ",\n  \"threading\": \"" << s.threading
-    << "\",\n  \"format\": \"" << s.format << "\",\n  \"world_frame\": \"" << s.world_frame
+    << "\",\n  \"realtime_speed\": " << s.realtime_speed << ",\n  \"format\": \"" << s.format << "\",\n  \"world_frame\": \"" << s.world_frame
     << "\"\n}\n";
   return o.str();
 }
@@ -297,6 +312,7 @@ RunStats RunSlam(const RunnerArgs& args) {
   }
   if (!args.threading.empty()) options.threading = args.threading;
   stats.threading = options.threading;
+  stats.realtime_speed = args.realtime_speed;
 
   // The first image fixes the size when the calibration has none.
   camera::SourceFrame sf;
@@ -352,8 +368,22 @@ RunStats RunSlam(const RunnerArgs& args) {
     timeline << "frame,t_s,state,track_ms,mapping_ms,cpu_ms,new_keyframe,keyframes,map_points,"
                 "rss_mb,wall_s\n";
   }
+  // Pacing (--realtime): image k is due at the first image's wall time plus its capture-time
+  // offset divided by the speed; capture times going backwards are not waited for.
+  const int64_t first_utime = sf.utime;
+  std::chrono::steady_clock::time_point first_wall;
   do {
     if (args.max_frames >= 0 && stats.frames >= args.max_frames) break;
+    if (args.realtime_speed > 0) {
+      if (stats.frames == 0) {
+        first_wall = std::chrono::steady_clock::now();
+      } else if (sf.utime > first_utime) {
+        const double offset_s = (sf.utime - first_utime) * 1e-6 / args.realtime_speed;
+        std::this_thread::sleep_until(
+            first_wall + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                             std::chrono::duration<double>(offset_s)));
+      }
+    }
     while (next_tm < telemetry.size() && telemetry[next_tm].utime_us <= sf.utime) {
       slam.AddTelemetry(telemetry[next_tm++]);
     }

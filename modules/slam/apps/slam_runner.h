@@ -34,6 +34,11 @@ struct RunnerArgs {
   std::string image_channel = "IMAGE";          ///< lcmlog: the image channel
   std::string telemetry_channel = "TELEMETRY";  ///< lcmlog: the telemetry channel ("" = none)
   int64_t max_frames = -1;      ///< stop after this many images (-1 = all)
+  /// Pacing: 0 = as fast as possible; s > 0 = images handed to the SLAM no earlier than their
+  /// capture times say, at s times real time (1 = the camera rate, as evp-slam sees a live
+  /// camera; the async mapper then gets the time it would get live). A frame that tracks
+  /// slower than its period is not waited for (ORB-SLAM's examples pace the same way).
+  double realtime_speed = 0;
   bool progress = true;         ///< progress bar when stderr is a terminal
   bool print_config = true;     ///< print the effective options
   bool log_frames = false;      ///< one line per image on stderr (state, method, inliers, times)
@@ -89,6 +94,7 @@ struct RunStats {
   double cpu_s = 0;          ///< user + system CPU time of the process (all threads)
   double peak_rss_mb = 0;    ///< peak resident set size of the process, MiB
   std::string threading;     ///< "sync" | "async"
+  double realtime_speed = 0; ///< --realtime: 0 = unpaced, else times real time
   std::string format;        ///< the dataset format used
   std::string world_frame;   ///< "world_metric" | "first_camera_up_to_scale"
 };

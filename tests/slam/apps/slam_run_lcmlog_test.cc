@@ -332,6 +332,38 @@ TEST_F(SlamRunLcmLogTest, SavesAMapAndRelocalisesInItOnAnotherRun) {
   }
 }
 
+TEST_F(SlamRunLcmLogTest, RealtimePacesImagesByTheirCaptureTimes) {
+  const std::string log = WriteLog("paced.lcm", 30, false);
+  RunnerArgs a = Args(log, "paced");
+  a.realtime_speed = 1.0;
+  const RunStats s = RunSlam(a);
+  ASSERT_EQ(s.frames, 30);
+
+  // 30 images span 29 frame periods of capture time; at real time the run cannot take less
+  // (it may take longer: a slow frame is not waited for).
+  const double span_s = (flight_->utime_us[29] - flight_->utime_us[0]) * 1e-6;
+  ASSERT_GT(span_s, 0.5);
+  EXPECT_GE(s.wall_s, span_s);
+  EXPECT_DOUBLE_EQ(s.realtime_speed, 1.0);
+}
+
+TEST(SlamRunArgs, Realtime) {
+  RunnerArgs a;
+  const char* unpaced[] = {"evp-slam-run", "--dataset", "x", "--trajectory", "t"};
+  ASSERT_TRUE(ParseRunnerArgs(5, const_cast<char**>(unpaced), &a));
+  EXPECT_EQ(a.realtime_speed, 0.0);
+  const char* camera_rate[] = {"evp-slam-run", "--dataset", "x", "--realtime", "--trajectory", "t"};
+  ASSERT_TRUE(ParseRunnerArgs(6, const_cast<char**>(camera_rate), &a));
+  EXPECT_EQ(a.realtime_speed, 1.0);
+  const char* faster[] = {"evp-slam-run", "--dataset", "x", "--trajectory", "t", "--realtime", "2.5"};
+  ASSERT_TRUE(ParseRunnerArgs(7, const_cast<char**>(faster), &a));
+  EXPECT_EQ(a.realtime_speed, 2.5);
+  for (const char* v : {"0", "abc", "nan", "2x"}) {
+    const char* bad[] = {"evp-slam-run", "--dataset", "x", "--trajectory", "t", "--realtime", v};
+    EXPECT_THROW(ParseRunnerArgs(7, const_cast<char**>(bad), &a), ConfigError) << v;
+  }
+}
+
 TEST(SlamRunArgs, ChannelsAndFormat) {
   const char* argv[] = {"evp-slam-run", "--dataset", "x.lcm", "--format", "lcmlog",
                         "--trajectory", "t.txt", "--image-channel", "IMAGE/d2",
