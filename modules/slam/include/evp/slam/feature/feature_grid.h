@@ -2,6 +2,7 @@
 /// Buckets of undistorted keypoints for fast area queries (ORB-SLAM's 64 x 48 frame grid).
 
 #include <cstddef>
+#include <cstdint>
 #include <opencv2/core/types.hpp>
 #include <vector>
 
@@ -12,6 +13,8 @@ namespace evp::slam {
 /// A grid of cells over the undistorted image bounds, each listing the indices of the
 /// keypoints inside it. Stores its own copy of positions and levels (no pointers into the
 /// caller's data). A plain value: copyable, immutable after Assign(), thread-safe for reads.
+/// The cells are one index array sorted by cell with an offset per cell (compressed rows):
+/// a keyframe keeps its grid, and 64 x 48 separate vectors would cost ~100 KB each.
 class FeatureGrid {
  public:
   static constexpr int kDefaultCols = 64;  ///< ORB-SLAM's FRAME_GRID_COLS
@@ -45,10 +48,8 @@ class FeatureGrid {
   int rows() const { return rows_; }
   /// Number of keypoints given to the last Assign() (stored or not).
   std::size_t size() const { return levels_.size(); }
-  /// Indices stored in cell (col, row).
-  const std::vector<std::size_t>& cell(int col, int row) const {
-    return cells_[static_cast<std::size_t>(row) * cols_ + col];
-  }
+  /// Indices stored in cell (col, row), increasing. col, row inside the grid.
+  std::vector<std::size_t> cell(int col, int row) const;
 
  private:
   ImageBounds bounds_;
@@ -56,7 +57,9 @@ class FeatureGrid {
   int rows_ = 0;
   double inv_cell_w_ = 0.0;
   double inv_cell_h_ = 0.0;
-  std::vector<std::vector<std::size_t>> cells_;
+  /// Keypoint indices of cell k are cell_index_[cell_start_[k] .. cell_start_[k + 1]).
+  std::vector<uint32_t> cell_start_;
+  std::vector<uint32_t> cell_index_;
   std::vector<cv::Point2f> points_;
   std::vector<int> levels_;
 };
