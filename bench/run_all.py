@@ -89,6 +89,33 @@ def length_windows(rows, quick):
     return windows
 
 
+def tracking_losses(rows):
+    """Episodes of a --timeline CSV where tracking was lost: flight time, frames lost, how it
+    ended (relocalised, a new map, or the end of the run) and the keypoints extracted over the
+    second before the loss against the whole run's median (when the timeline has them)."""
+    t_first = float(rows[0]["t_s"]) if rows else 0.0
+    has_kp = bool(rows) and "keypoints" in rows[0]
+    all_kp = statistics.median(int(r["keypoints"]) for r in rows) if has_kp else None
+    out, i = [], 0
+    while i < len(rows):
+        if rows[i]["state"] != "LOST":
+            i += 1
+            continue
+        j = i
+        while j < len(rows) and rows[j]["state"] == "LOST":
+            j += 1
+        end = "end of run" if j == len(rows) else \
+            ("new map" if rows[j]["state"] == "INITIALIZING" else "relocalised")
+        t0 = float(rows[i]["t_s"])
+        before = [int(r["keypoints"]) for r in rows[max(0, i - 30):i + 1]] if has_kp else []
+        out.append({"t_s": t0 - t_first, "frame": int(rows[i]["frame"]), "frames_lost": j - i,
+                    "ended": end,
+                    "keypoints_before_median": statistics.median(before) if before else None,
+                    "keypoints_run_median": all_kp})
+        i = j
+    return out
+
+
 class Suite:
     def __init__(self, a):
         self.a = a
@@ -125,6 +152,20 @@ class Suite:
         while not self._stop.wait(5.0):
             with open("/proc/loadavg") as f:
                 self.loads.append((time.time() - self.t0, float(f.read().split()[0])))
+
+    def host_reference(self):
+        """evp_host_reference_bench (ORB extraction of a generated 640x380 image, one thread):
+        the host's speed when a section starts; None when the tool is missing or fails."""
+        exe = self.exe("evp_host_reference_bench")
+        if not os.path.exists(exe):
+            return None
+        out = os.path.join(self.a.work, "host_reference.json")
+        code, _ = self.run([exe, "--json", out], out + ".log")
+        if code != 0 or not os.path.exists(out):
+            self.notes.append(f"evp_host_reference_bench exit {code} (see {out}.log)")
+            return None
+        with open(out) as f:
+            return json.load(f)
 
     def machine(self):
         model = platform.machine()
@@ -440,7 +481,7 @@ class Suite:
             with open(os.path.join(work, "length_timeline.csv")) as f:
                 rows = list(csv.DictReader(f))
             windows = length_windows(rows, a.quick)
-            out.update({"stats": s, "ate": e, "windows": windows})
+            out.update({"stats": s, "ate": e, "windows": windows, "losses": tracking_losses(rows)})
             self.plot_timeline(rows, os.path.join(a.figures, "scaling_length.png"))
         feats = []
         max_frames = 450 if a.quick else 1800
@@ -530,6 +571,13 @@ class Suite:
           f"min {min(loads) if loads else 0:.1f} / median {statistics.median(loads) if loads else 0:.1f} "
           f"/ max {max(loads) if loads else 0:.1f} (sampled every 5 s); CPU time is given beside "
           f"wall time so the figures can be judged.\n")
+        refs = r.get("host_reference", {})
+        if refs:
+            w("**Host speed** (`evp_host_reference_bench`, run before each section: ORB extraction "
+              "of a generated 640x380 image, 1000 features, one thread, CPU ms per image, median "
+              "of 200): " + "; ".join(f"{k} {v['cpu_ms_median']:.2f}" for k, v in refs.items()) +
+              ". Every tracking time scales with it: compare it before comparing figures taken on "
+              "different days.\n")
         if a.quick:
             w("> **Quick run** (`--quick`): 1 run per dataset, short sequences; not the published "
               "figures.\n")
@@ -710,8 +758,28 @@ class Suite:
                 cpu = "-" if x.get("process_cpu_ms_mean") is None else f"{x['process_cpu_ms_mean']:.1f}"
                 w(f"| {x['minute']} min | {med} | {p95} | {cpu} | {x['tracked']}/{x['frames']} | "
                   f"{x['rss_mb']:.0f} | {x['keyframes']} | {x['map_points']} |")
-            w(f"\nPeak RSS of the whole run: {s['peak_rss_mb']:.0f} MiB. Keyframes and map "
-              "points fall at each reset (a new map); memory stays bounded over the 10 minutes.\n")
+            wins = sc["windows"]
+            growth = ""
+            if len(wins) >= 2 and wins[1]["keyframes"] > wins[0]["keyframes"]:
+                per_kf = (wins[1]["rss_mb"] - wins[0]["rss_mb"]) / \
+                    (wins[1]["keyframes"] - wins[0]["keyframes"])
+                growth = (f" Between the {wins[0]['minute']} and {wins[1]['minute']} min marks "
+                          f"resident memory grew by {per_kf:.2f} MiB per keyframe added (the map "
+                          "grows with the ground flown over: no keyframe budget).")
+            w(f"\nPeak RSS of the whole run: {s['peak_rss_mb']:.0f} MiB.{growth} Keyframes and map "
+              "points fall at each reset (a new map); the allocator keeps the freed memory for "
+              "the new map, so resident memory stays near its high-water mark after a reset.\n")
+            losses = sc.get("losses") or []
+            if losses:
+                items = []
+                for x in losses:
+                    kp = "" if x.get("keypoints_before_median") is None else \
+                        (f"; median keypoints extracted over the second before: "
+                         f"{x['keypoints_before_median']:.0f} (run median "
+                         f"{x['keypoints_run_median']:.0f})")
+                    items.append(f"at {x['t_s']:.1f} s (frame {x['frame']}): {x['frames_lost']} "
+                                 f"frames lost, then {x['ended']}{kp}")
+                w("Tracking lost " + "; ".join(items) + ".\n")
             if os.path.exists(os.path.join(a.figures, "scaling_length.png")):
                 w(f"![scaling]({os.path.relpath(os.path.join(a.figures, 'scaling_length.png'), os.path.dirname(a.out))})\n")
             w(f"![long flight]({os.path.relpath(os.path.join(a.figures, 'long_flight_ate.png'), os.path.dirname(a.out))})\n")
@@ -805,9 +873,17 @@ class Suite:
                         self.results.setdefault("kept", []).append(name)
                         self.results.setdefault("measured", {})[name] = \
                             old.get("measured", {}).get(name, old.get("finished", "?"))
+                        if name in old.get("host_reference", {}):
+                            self.results.setdefault("host_reference", {})[name] = \
+                                old["host_reference"][name]
         commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
                                 capture_output=True, text=True).stdout.strip() or "?"
         for name in sections:
+            ref = self.host_reference()
+            if ref:
+                self.results.setdefault("host_reference", {})[name] = ref
+                self.say(f"host reference before {name}: ORB extraction {ref['cpu_ms_median']:.2f} "
+                         f"ms CPU (median of {ref['runs']})")
             getattr(self, name)()
             self.results.setdefault("measured", {})[name] = \
                 f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, commit {commit}"
