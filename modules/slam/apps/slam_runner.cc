@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <fstream>
 #include <iostream>
@@ -255,8 +255,8 @@ std::string StatsToJson(const RunStats& s) {
   }
   o << ",\n  \"wall_s\": " << s.wall_s << ",\n  \"cpu_s\": " << s.cpu_s
     << ",\n  \"peak_rss_mb\": " << s.peak_rss_mb << ",\n  \"threading\": \"" << s.threading
-    << "\",\n  \"realtime_speed\": " << s.realtime_speed << ",\n  \"format\": \"" << s.format << "\",\n  \"world_frame\": \"" << s.world_frame
-    << "\"\n}\n";
+    << "\",\n  \"realtime_speed\": " << s.realtime_speed << ",\n  \"format\": \"" << s.format
+    << "\",\n  \"world_frame\": \"" << s.world_frame << "\"\n}\n";
   return o.str();
 }
 
@@ -366,7 +366,7 @@ RunStats RunSlam(const RunnerArgs& args) {
     timeline.open(args.timeline);
     if (!timeline) throw ConfigError(args.timeline + ": cannot write");
     timeline << "frame,t_s,state,track_ms,mapping_ms,cpu_ms,new_keyframe,keyframes,map_points,"
-                "rss_mb,wall_s\n";
+                "rss_mb,wall_s,keypoints,tracked_features\n";
   }
   // Pacing (--realtime): image k is due at the first image's wall time plus its capture-time
   // offset divided by the speed; capture times going backwards are not waited for.
@@ -417,11 +417,12 @@ RunStats RunSlam(const RunnerArgs& args) {
     }
     if (timeline.is_open()) {
       char row[256];
-      std::snprintf(row, sizeof(row), "%lld,%.6f,%s,%.3f,%.3f,%.3f,%d,%d,%d,%.1f,%.3f\n",
+      std::snprintf(row, sizeof(row), "%lld,%.6f,%s,%.3f,%.3f,%.3f,%d,%d,%d,%.1f,%.3f,%d,%d\n",
                     static_cast<long long>(r.frame_index), r.utime_us * 1e-6, ToString(r.state),
                     r.timings.extract_ms + r.timings.track_ms, r.timings.mapping_ms, cpu_ms,
                     r.new_keyframe ? 1 : 0, r.num_keyframes, r.num_map_points, RssMb(),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(),
+                    r.num_keypoints, r.tracked_features);
       timeline << row;
     }
     if (args.log_frames) {

@@ -23,7 +23,7 @@ struct RunnerArgs {
   std::string stats;            ///< JSON output, optional
   /// CSV output, optional: one line per image (index, capture time, state, tracking and
   /// inline-mapping ms, process CPU ms of the call, new keyframe, keyframes, map points,
-  /// resident memory, elapsed wall time).
+  /// resident memory, elapsed wall time, keypoints extracted, map points tracked).
   std::string timeline;
   std::string threading;        ///< overrides the config's threading if set
   /// Saved map (data/map_file.h) loaded before the first image: the run relocalises in it and

@@ -332,12 +332,41 @@ TEST_F(SlamRunLcmLogTest, SavesAMapAndRelocalisesInItOnAnotherRun) {
   }
 }
 
-TEST_F(SlamRunLcmLogTest, RealtimePacesImagesByTheirCaptureTimes) {
+TEST_F(SlamRunLcmLogTest, RealtimePacesImagesByTheirCaptureTimesAndTheTimelineHasEveryImage) {
   const std::string log = WriteLog("paced.lcm", 30, false);
   RunnerArgs a = Args(log, "paced");
   a.realtime_speed = 1.0;
+  a.timeline = *dir_ + "/paced_timeline.csv";
   const RunStats s = RunSlam(a);
   ASSERT_EQ(s.frames, 30);
+
+  // The timeline: a header and one row per image, in order, with the keypoints extracted and
+  // the map points tracked; tracked rows have tracked features, the elapsed wall time grows.
+  std::ifstream timeline(a.timeline);
+  std::string line;
+  ASSERT_TRUE(std::getline(timeline, line));
+  EXPECT_EQ(line,
+            "frame,t_s,state,track_ms,mapping_ms,cpu_ms,new_keyframe,keyframes,map_points,rss_mb,"
+            "wall_s,keypoints,tracked_features");
+  int rows = 0, tracked_rows = 0;
+  double last_wall = -1;
+  while (std::getline(timeline, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    ASSERT_EQ(f.size(), 13u) << line;
+    EXPECT_EQ(std::stoi(f[0]), rows) << line;
+    EXPECT_GT(std::stoi(f[11]), 0) << "no keypoints: " << line;
+    if (f[2] == "OK") {
+      ++tracked_rows;
+      EXPECT_GT(std::stoi(f[12]), 0) << line;
+    }
+    EXPECT_GE(std::stod(f[10]), last_wall);
+    last_wall = std::stod(f[10]);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 30);
+  EXPECT_GT(tracked_rows, 10);
 
   // 30 images span 29 frame periods of capture time; at real time the run cannot take less
   // (it may take longer: a slow frame is not waited for).
