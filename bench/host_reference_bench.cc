@@ -7,8 +7,6 @@
 // fails on slow figures; exit 1 only when extraction fails, 2 on a bad command line.
 //
 //   evp_host_reference_bench [--runs N (200)] [--json OUT]
-#include <time.h>
-
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +15,7 @@
 #include <vector>
 
 #include "evp/common/stats.h"
+#include "evp/common/time.h"
 #include "evp/render/procedural_texture.h"
 #include "evp/slam/feature/orb_extractor.h"
 
@@ -27,12 +26,6 @@ constexpr int kHeightPx = 380;
 constexpr int kFeatures = 1000;
 constexpr int kWarmupRuns = 5;
 constexpr uint64_t kTextureSeed = 7;
-
-double ThreadCpuMs() {
-  struct timespec ts;
-  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
 
 }  // namespace
 
@@ -67,14 +60,14 @@ int main(int argc, char** argv) {
   std::string error;
   std::vector<double> cpu_ms, wall_ms;
   for (int i = 0; i < kWarmupRuns + runs; ++i) {
-    const double c0 = ThreadCpuMs();
+    const double c0 = evp::ThreadCpuMs();
     const auto w0 = std::chrono::steady_clock::now();
     if (!extractor.Extract(image, &keypoints, &descriptors, &error)) {
       std::fprintf(stderr, "evp_host_reference_bench: extraction failed: %s\n", error.c_str());
       return 1;
     }
     if (i < kWarmupRuns) continue;
-    cpu_ms.push_back(ThreadCpuMs() - c0);
+    cpu_ms.push_back(evp::ThreadCpuMs() - c0);
     wall_ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count());
   }

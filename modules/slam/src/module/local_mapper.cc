@@ -8,19 +8,13 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "evp/common/time.h"
 #include "evp/slam/match/fuse_search.h"
 #include "evp/slam/match/projection_matcher.h"
 #include "evp/slam/match/triangulation_matcher.h"
 
 namespace evp::slam {
 namespace {
-
-// CPU time consumed by the calling thread, ms.
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
 
 double MedianDepth(const Map& map, const KeyFrame& kf) {
   std::vector<double> z;

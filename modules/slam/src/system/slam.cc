@@ -8,6 +8,7 @@
 #include <ctime>
 
 #include "evp/common/log.h"
+#include "evp/common/time.h"
 #include "evp/slam/place/vocabulary_io.h"
 
 namespace evp::slam {
@@ -15,13 +16,6 @@ namespace {
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// CPU time consumed by the calling thread, ms.
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 }  // namespace

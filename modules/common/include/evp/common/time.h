@@ -11,6 +11,9 @@ int64_t WallTimeUs();
 /// Monotonic time, microseconds since an arbitrary origin (for durations and deadlines).
 int64_t MonotonicUs();
 
+/// CPU time consumed so far by the calling thread, milliseconds (for per-call CPU costs).
+double ThreadCpuMs();
+
 /// Seconds to microseconds, rounded to nearest.
 constexpr int64_t SecondsToUs(double s) { return static_cast<int64_t>(s * 1e6 + (s >= 0 ? 0.5 : -0.5)); }
 
