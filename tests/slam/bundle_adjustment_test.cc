@@ -138,6 +138,36 @@ TEST(LocalBundleAdjustment, ConvergesFromLargePerturbationWithMoreIterations) {
   ExpectConvergence(MakeSurvey(8, 1500, 2, 0.05, 75, 0.01, 0.3, 0.3), o);
 }
 
+// The solve must not depend on where the allocator puts things: Ceres orders the blocks of an
+// elimination group by address, and separately allocated arrays made runs of evp-slam-run differ
+// in the 9th digit, then diverge. Holes of different sizes left in the heap before each run move
+// the solver's own allocations; every result must be bit-identical to the first.
+TEST(LocalBundleAdjustment, ResultDoesNotDependOnTheHeapLayout) {
+  const Survey s = MakeSurvey(8, 400, 2, 0.05, 73);
+  const auto reference = LocalBundleAdjustment(BundleAdjustmentOptions{}, s.problem);
+  ASSERT_TRUE(reference.success);
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 12; ++trial) {
+    std::vector<std::vector<char>> blocks;
+    std::uniform_int_distribution<int> size(16, 1 << 14);
+    for (int i = 0; i < 200; ++i) blocks.emplace_back(static_cast<size_t>(size(rng)));
+    for (size_t i = trial % 2; i < blocks.size(); i += 2) std::vector<char>().swap(blocks[i]);
+    const auto r = LocalBundleAdjustment(BundleAdjustmentOptions{}, s.problem);
+    ASSERT_TRUE(r.success);
+    EXPECT_EQ(r.iterations, reference.iterations) << "trial " << trial;
+    EXPECT_EQ(r.outlier_observations, reference.outlier_observations) << "trial " << trial;
+    for (size_t k = 0; k < r.keyframes.size(); ++k) {
+      EXPECT_TRUE(r.keyframes[k].cam_from_world.matrix() ==
+                  reference.keyframes[k].cam_from_world.matrix())
+          << "trial " << trial << " keyframe " << k;
+    }
+    for (size_t j = 0; j < r.points.size(); ++j) {
+      ASSERT_TRUE(r.points[j].point_in_world == reference.points[j].point_in_world)
+          << "trial " << trial << " point " << j;
+    }
+  }
+}
+
 TEST(LocalBundleAdjustment, AbortFlagAndTimeBudgetStopEarly) {
   Survey s = MakeSurvey(8, 1500, 2, 0.05, 72);
   std::atomic<bool> abort{true};

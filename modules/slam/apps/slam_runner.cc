@@ -36,7 +36,9 @@ const char* kUsage =
     "  --load-map: start from a saved map (same camera) and relocalise in it: poses are in its\n"
     "  world frame, no new initialisation. --save-map: write the final map after mapping ends.\n"
     "  --realtime [SPEED]: hand images over no faster than their capture times (SPEED times\n"
-    "  real time, default 1: the camera rate, as live); without it, as fast as possible.\n";
+    "  real time, default 1: the camera rate, as live); without it, as fast as possible.\n"
+    "  --log-frames: one line per image on stderr: state, tracking step, keypoints, inliers,\n"
+    "  map size, times and the position as tracked (world frame, before later optimisation).\n";
 
 bool Exists(const std::string& p) {
   struct stat st;
@@ -428,11 +430,12 @@ RunStats RunSlam(const RunnerArgs& args) {
     if (args.log_frames) {
       std::fprintf(stderr,
                    "frame %lld t %.6f %s %s kp %d inliers %d kf %d pts %d%s ms extract %.1f "
-                   "track %.1f mapping %.1f\n",
+                   "track %.1f mapping %.1f xyz %.9f %.9f %.9f\n",
                    static_cast<long long>(r.frame_index), r.utime_us * 1e-6, ToString(r.state),
                    r.method.c_str(), r.num_keypoints, r.tracked_features, r.num_keyframes,
                    r.num_map_points, r.new_keyframe ? " NEWKF" : "", r.timings.extract_ms,
-                   r.timings.track_ms, r.timings.mapping_ms);
+                   r.timings.track_ms, r.timings.mapping_ms, r.world_from_camera.translation().x(),
+                   r.world_from_camera.translation().y(), r.world_from_camera.translation().z());
     } else if (tty) {
       Progress(stats.frames, total, r);
     }

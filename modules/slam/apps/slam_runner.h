@@ -41,7 +41,7 @@ struct RunnerArgs {
   double realtime_speed = 0;
   bool progress = true;         ///< progress bar when stderr is a terminal
   bool print_config = true;     ///< print the effective options
-  bool log_frames = false;      ///< one line per image on stderr (state, method, inliers, times)
+  bool log_frames = false;      ///< one line per image on stderr (state, method, inliers, times, tracked position)
 };
 
 /// Parses the command line; throws ConfigError with a usage message on bad arguments.

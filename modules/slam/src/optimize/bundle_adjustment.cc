@@ -35,11 +35,36 @@ class AbortCallback final : public ceres::IterationCallback {
   bool* aborted_;
 };
 
-/// Optimization state: one quaternion (x, y, z, w) + translation per keyframe, one point each.
-struct State {
-  std::vector<Eigen::Vector4d> q;
-  std::vector<Eigen::Vector3d> t;
-  std::vector<Eigen::Vector3d> x;
+/// Optimization state in one contiguous buffer: per keyframe a quaternion (x, y, z, w) and a
+/// translation, then one position per point. Ceres orders the blocks of an elimination group by
+/// their addresses, so one buffer in index order makes the solve independent of where the
+/// allocator happened to put separate arrays (it was not: runs differed in the 9th digit).
+class State {
+ public:
+  static constexpr int kKeyFrameSize = 7;
+  explicit State(const BundleProblem& p)
+      : num_keyframes_(p.keyframes.size()),
+        v_(kKeyFrameSize * p.keyframes.size() + 3 * p.points.size()) {
+    for (size_t k = 0; k < p.keyframes.size(); ++k) {
+      const Eigen::Quaterniond q(p.keyframes[k].cam_from_world.linear());
+      qk(k) = q.normalized().coeffs();
+      tk(k) = p.keyframes[k].cam_from_world.translation();
+    }
+    for (size_t j = 0; j < p.points.size(); ++j) xj(j) = p.points[j].point_in_world;
+  }
+  double* q(size_t k) { return &v_[kKeyFrameSize * k]; }
+  double* t(size_t k) { return &v_[kKeyFrameSize * k + 4]; }
+  double* x(size_t j) { return &v_[kKeyFrameSize * num_keyframes_ + 3 * j]; }
+  const double* q(size_t k) const { return &v_[kKeyFrameSize * k]; }
+  const double* t(size_t k) const { return &v_[kKeyFrameSize * k + 4]; }
+  const double* x(size_t j) const { return &v_[kKeyFrameSize * num_keyframes_ + 3 * j]; }
+  Eigen::Map<Eigen::Vector4d> qk(size_t k) { return Eigen::Map<Eigen::Vector4d>(q(k)); }
+  Eigen::Map<Eigen::Vector3d> tk(size_t k) { return Eigen::Map<Eigen::Vector3d>(t(k)); }
+  Eigen::Map<Eigen::Vector3d> xj(size_t j) { return Eigen::Map<Eigen::Vector3d>(x(j)); }
+
+ private:
+  size_t num_keyframes_;
+  std::vector<double> v_;
 };
 
 bool Valid(const BundleProblem& p) {
@@ -72,8 +97,8 @@ bool ObservationChi2(const BundleProblem& p, const State& s, const BaObservation
                      double* chi2) {
   double r[2];
   const int k = o.keyframe_index;
-  if (!EvaluateReprojection(p.intrinsics, o.pixel_px, std::sqrt(o.inv_sigma2), s.q[k].data(),
-                            s.t[k].data(), s.x[o.point_index].data(), r, nullptr, nullptr,
+  if (!EvaluateReprojection(p.intrinsics, o.pixel_px, std::sqrt(o.inv_sigma2), s.q(k),
+                            s.t(k), s.x(o.point_index), r, nullptr, nullptr,
                             nullptr)) {
     return false;
   }
@@ -111,41 +136,41 @@ int Solve(const BundleAdjustmentOptions& options, const BundleProblem& p,
     const int k = o.keyframe_index;
     auto* cost = new ReprojectionCost(p.intrinsics, o.pixel_px, std::sqrt(o.inv_sigma2));
     ceres::LossFunction* loss = robust ? new ceres::HuberLoss(delta) : nullptr;
-    problem.AddResidualBlock(cost, loss, s->q[k].data(), s->t[k].data(),
-                             s->x[o.point_index].data());
+    problem.AddResidualBlock(cost, loss, s->q(k), s->t(k),
+                             s->x(o.point_index));
     ++num_residuals;
   }
   if (num_residuals == 0) return 0;
   for (size_t k = 0; k < p.keyframes.size(); ++k) {
-    if (keyframe_fixed[k] || !p.keyframes[k].gravity || !problem.HasParameterBlock(s->q[k].data()))
+    if (keyframe_fixed[k] || !p.keyframes[k].gravity || !problem.HasParameterBlock(s->q(k)))
       continue;
-    problem.AddResidualBlock(NewGravityPriorCost(*p.keyframes[k].gravity), nullptr, s->q[k].data());
+    problem.AddResidualBlock(NewGravityPriorCost(*p.keyframes[k].gravity), nullptr, s->q(k));
   }
   int free_keyframes = 0;
   for (size_t k = 0; k < p.keyframes.size(); ++k) {
-    if (!problem.HasParameterBlock(s->q[k].data())) continue;
-    problem.SetManifold(s->q[k].data(), new ceres::EigenQuaternionManifold);
+    if (!problem.HasParameterBlock(s->q(k))) continue;
+    problem.SetManifold(s->q(k), new ceres::EigenQuaternionManifold);
     if (keyframe_fixed[k]) {
-      problem.SetParameterBlockConstant(s->q[k].data());
-      problem.SetParameterBlockConstant(s->t[k].data());
+      problem.SetParameterBlockConstant(s->q(k));
+      problem.SetParameterBlockConstant(s->t(k));
     } else {
       ++free_keyframes;
     }
   }
   for (size_t j = 0; j < p.points.size(); ++j) {
-    if (p.points[j].fixed && problem.HasParameterBlock(s->x[j].data())) {
-      problem.SetParameterBlockConstant(s->x[j].data());
+    if (p.points[j].fixed && problem.HasParameterBlock(s->x(j))) {
+      problem.SetParameterBlockConstant(s->x(j));
     }
   }
   // Points first in the elimination order (Schur complement on the keyframes).
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (size_t j = 0; j < p.points.size(); ++j) {
-    if (problem.HasParameterBlock(s->x[j].data())) ordering->AddElementToGroup(s->x[j].data(), 0);
+    if (problem.HasParameterBlock(s->x(j))) ordering->AddElementToGroup(s->x(j), 0);
   }
   for (size_t k = 0; k < p.keyframes.size(); ++k) {
-    if (!problem.HasParameterBlock(s->q[k].data())) continue;
-    ordering->AddElementToGroup(s->q[k].data(), 1);
-    ordering->AddElementToGroup(s->t[k].data(), 1);
+    if (!problem.HasParameterBlock(s->q(k))) continue;
+    ordering->AddElementToGroup(s->q(k), 1);
+    ordering->AddElementToGroup(s->t(k), 1);
   }
 
   ceres::Solver::Options so;
@@ -172,7 +197,7 @@ int Solve(const BundleAdjustmentOptions& options, const BundleProblem& p,
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   if (summary.termination_type == ceres::FAILURE) return -1;
-  for (size_t k = 0; k < p.keyframes.size(); ++k) s->q[k].normalize();
+  for (size_t k = 0; k < p.keyframes.size(); ++k) s->qk(k).normalize();
   return static_cast<int>(summary.iterations.size()) - 1;
 }
 
@@ -190,13 +215,7 @@ BundleAdjustmentResult Run(const BundleAdjustmentOptions& options, const BundleP
     deadline = start + std::chrono::duration_cast<Clock::duration>(
                            std::chrono::duration<double>(options.max_time_s));
   }
-  State s;
-  for (const auto& kf : p.keyframes) {
-    const Eigen::Quaterniond q(kf.cam_from_world.linear());
-    s.q.push_back(q.normalized().coeffs());
-    s.t.push_back(kf.cam_from_world.translation());
-  }
-  for (const auto& pt : p.points) s.x.push_back(pt.point_in_world);
+  State s(p);
 
   // Observations behind a camera cannot be evaluated: outliers from the start.
   const size_t no = p.observations.size();
@@ -235,14 +254,14 @@ BundleAdjustmentResult Run(const BundleAdjustmentOptions& options, const BundleP
   out.final_rms_px = Rms(p, s, inlier);
   for (size_t k = 0; k < p.keyframes.size(); ++k) {
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    pose.linear() = Eigen::Quaterniond(s.q[k](3), s.q[k](0), s.q[k](1), s.q[k](2))
+    pose.linear() = Eigen::Quaterniond(s.q(k)[3], s.q(k)[0], s.q(k)[1], s.q(k)[2])
                         .normalized()
                         .toRotationMatrix();
-    pose.translation() = s.t[k];
+    pose.translation() = s.tk(k);
     if (!keyframe_fixed[k]) out.keyframes[k].cam_from_world = pose;
   }
   for (size_t j = 0; j < p.points.size(); ++j) {
-    if (!p.points[j].fixed) out.points[j].point_in_world = s.x[j];
+    if (!p.points[j].fixed) out.points[j].point_in_world = s.xj(j);
   }
   out.success = true;
   return out;
