@@ -7,3 +7,6 @@ init:
     # The downward-camera rule (plane normal near the optical axis) is wrong for a forward
     # camera over a road: it picks the wrong homography solution (vertical motion).
     max_plane_tilt_deg: 0
+mapping:
+  # Free every keyframe in the BA while the map has <= 20 (module/local_mapper.h has the runs).
+  ba_all_free_max_keyframes: 20

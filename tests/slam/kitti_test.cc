@@ -71,15 +71,13 @@ KittiRun RunKitti(const std::string& dir, const std::string& threading, bool cam
   LoadKittiCalib(dir + "/calib.txt", &o.camera);
   o.camera.width = 1226;
   o.camera.height = 370;
-  o.orb.num_features = 2000;
-  o.orb.scale_factor = 1.2;
-  o.orb.num_levels = 8;
   o.threading = threading;
-  // A forward-looking car camera: the road plane is not facing the camera, so the downward-camera
-  // rule that resolves the homography's two-fold ambiguity (plane normal near the optical axis)
-  // must be off. With it on, frames 0-2 initialise on the wrong homography solution (motion
-  // along the plane normal, i.e. vertical) and the ATE is 0.82 %.
-  o.init.two_view.max_plane_tilt_deg = 0;
+  // The KITTI options users run (README): 2000 features, no downward-camera homography rule
+  // (a forward camera over a road), the young map's BA over every keyframe.
+  const char* src = std::getenv("EVP_SOURCE_DIR");
+  EXPECT_NE(src, nullptr) << "EVP_SOURCE_DIR not set (ctest sets it)";
+  if (!src) return run;
+  LoadEvpSettings(std::string(src) + "/config/sim/slam_kitti.yaml", &o);
   if (const char* extra = std::getenv("EVP_KITTI_SETTINGS")) LoadEvpSettings(extra, &o);
   Slam slam(o);
   int tracked_after = 0, after = 0;
@@ -164,7 +162,7 @@ TEST(Kitti07, InitTrackAteAndTime) {
   EXPECT_LE(run.init, 20);
   EXPECT_GE(run.tracked_pct, 95.0);
   // The goal of issue 3: ATE <= 0.4 % of the distance (ORB-SLAM2: about 0.3 %). This build:
-  // 0.305 m = 0.336 % of 90.6 m. Tracking time is measured by the benchmark (bench/), not
+  // 0.296 m = 0.327 % of 90.6 m. Tracking time is measured by the benchmark (bench/), not
   // asserted here: a loaded CI machine must not fail a correctness test.
   EXPECT_LE(run.ate_m, 0.004 * run.length_m);
 }

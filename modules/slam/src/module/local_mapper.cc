@@ -242,7 +242,13 @@ bool LocalMapper::LocalBundleAdjust(KeyFrameId kf_id, const std::atomic<bool>* a
     const KeyFrame* kf = map_->keyframe(kf_id);
     if (!kf) return false;
     std::vector<KeyFrameId> free = {kf_id};
-    for (KeyFrameId n : kf->ordered_covisibles) free.push_back(n);
+    if (static_cast<int>(map_->NumKeyFrames()) <= options_.ba_all_free_max_keyframes) {
+      for (KeyFrameId n : map_->KeyFrameIds()) {
+        if (n != kf_id) free.push_back(n);
+      }
+    } else {
+      for (KeyFrameId n : kf->ordered_covisibles) free.push_back(n);
+    }
     std::unordered_set<KeyFrameId> in_free(free.begin(), free.end());
     std::unordered_set<KeyFrameId> fixed_set;
     std::vector<KeyFrameId> fixed;

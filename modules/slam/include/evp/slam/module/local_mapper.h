@@ -32,6 +32,12 @@ struct MappingOptions {
   bool local_ba = true;               ///< run local bundle adjustment
   BundleAdjustmentOptions ba;
   int ba_max_fixed_keyframes = 200;   ///< at most this many fixed keyframes in the local BA
+  /// While the map has at most this many keyframes, the "local" BA frees every keyframe but the
+  /// root (a global BA while the map is young). 0 = off (ORB-SLAM2), the default. KITTI 07 with
+  /// config/sim/slam_kitti.yaml, ATE 0 / 20: sync 0.305 / 0.296 m, paced async median of 5
+  /// 0.333 / 0.318 m; rendered flights, sync: indoor 0.0051 / 0.0053, field 0.0585 / 0.0585,
+  /// crop rows 0.103 / 0.103, paved square 0.086 / 0.097 m. So it is set for KITTI only.
+  int ba_all_free_max_keyframes = 0;
   CullingOptions culling;
 
   template <class V>
@@ -46,6 +52,7 @@ struct MappingOptions {
     v("local_ba", local_ba, "");
     v("ba", ba, "");
     v("ba_max_fixed_keyframes", ba_max_fixed_keyframes, "keyframes");
+    v("ba_all_free_max_keyframes", ba_all_free_max_keyframes, "keyframes");
     v("culling", culling, "");
   }
   void Check() const {
@@ -55,6 +62,7 @@ struct MappingOptions {
     EVP_CONFIG_CHECK(fuse_neighbours >= 0 && fuse_second_neighbours >= 0, "mapping: fuse sizes >= 0");
     EVP_CONFIG_CHECK(fuse_min_view_cos >= -1 && fuse_min_view_cos <= 1, "mapping.fuse_min_view_cos");
     EVP_CONFIG_CHECK(ba_max_fixed_keyframes >= 1, "mapping.ba_max_fixed_keyframes >= 1");
+    EVP_CONFIG_CHECK(ba_all_free_max_keyframes >= 0, "mapping.ba_all_free_max_keyframes >= 0");
     triangulation.Check();
     ba.Check();
     culling.Check();
