@@ -49,10 +49,15 @@ struct LoopRun {
   int tracked = 0;
   int64_t closures = 0, detected = 0, rejected = 0, resets = 0, implausible = 0;
   std::vector<double> loop_ms;
+  std::vector<double> loop_scales;  ///< scale of each closed loop's transform
+  double metres_per_unit = 1.0;     ///< vision only: the Sim(3) alignment's scale
   std::vector<Eigen::Vector3d> final_positions;
 };
 
-LoopRun Fly(const test::RenderedFlight& f, bool loop, const LoopOptions* loop_options = nullptr) {
+// `telemetry` false: vision alone, the map up to scale (the loop is then a Sim(3)); the ATE is
+// then after a Sim(3) alignment.
+LoopRun Fly(const test::RenderedFlight& f, bool loop, const LoopOptions* loop_options = nullptr,
+            bool telemetry = true) {
   SlamOptions o = f.Options();
   if (loop_options) o.loop = *loop_options;
   o.loop.enabled = loop;  // off by default (loop.enabled)
@@ -64,7 +69,7 @@ LoopRun Fly(const test::RenderedFlight& f, bool loop, const LoopOptions* loop_op
   std::map<int64_t, int> frame_of;
   LoopRun out;
   for (std::size_t i = 0; i < f.images.size(); ++i) {
-    EXPECT_TRUE(slam.AddTelemetry(f.TelemetryAt(static_cast<int>(i))));
+    if (telemetry) EXPECT_TRUE(slam.AddTelemetry(f.TelemetryAt(static_cast<int>(i))));
     const TrackResult r = slam.TrackImage(f.images[i], f.utime_us[i]);
     frame_of[f.utime_us[i]] = static_cast<int>(i);
     out.tracked += r.pose_valid;
@@ -80,7 +85,11 @@ LoopRun Fly(const test::RenderedFlight& f, bool loop, const LoopOptions* loop_op
     truth.push_back(f.world_from_camera[frame_of.at(e.utime_us)].translation());
   }
   out.final_positions = est;
-  out.ate_m = est.size() >= 3 ? test::AteSe3(est, truth).rmse_m : 1e9;
+  out.ate_m = est.size() < 3 ? 1e9
+              : telemetry    ? test::AteSe3(est, truth).rmse_m
+                             : test::AteSim3(est, truth).rmse_m;
+  if (!telemetry && est.size() >= 3) out.metres_per_unit = test::AteSim3(est, truth).scale;
+  out.loop_scales = slam.LoopScales();
   out.closures = slam.counters().Get("loop.closures");
   out.detected = slam.counters().Get("loop.detected");
   out.rejected = slam.counters().Get("loop.rejected");
@@ -140,6 +149,38 @@ TEST_F(LoopClosingTest, SyncModeIsDeterministic) {
     worst = std::max(worst, (a.final_positions[i] - b.final_positions[i]).norm());
   }
   EXPECT_LT(worst, 1e-6);
+}
+
+// Without telemetry the map is up to scale and its scale drifts: the loop is measured as a
+// Sim(3) (refined by reprojection in both keyframes) and the essential graph is a Sim(3) graph
+// (ORB-SLAM2 monocular). Against an SE(3) loop (scale: fixed, what a map without telemetry got
+// before) and the same run without loop closing.
+//
+// Open defect (issue 3): on this flight closing the loop without telemetry still makes the
+// trajectory worse than not closing it (measured: 0.065 m without, 0.157 m Sim(3), 0.168 m
+// SE(3)): the transform moves the keyframe 0.048 units = 0.61 m where the drift is a fraction
+// of that. On the indoor circle (evp-slam-run, world.use_telemetry false) the Sim(3) loop
+// helps: 0.0089 -> 0.0061 m (SE(3): 0.0104 m). So the test asserts the Sim(3) machinery and
+// that it beats the SE(3) loop, not yet that it beats no loop closing.
+TEST_F(LoopClosingTest, WithoutTelemetryTheLoopIsASim3) {
+  const LoopRun off = Fly(*flight_, false, nullptr, false);
+  const LoopRun sim3 = Fly(*flight_, true, nullptr, false);
+  LoopOptions fixed;
+  fixed.scale = "fixed";
+  const LoopRun se3 = Fly(*flight_, true, &fixed, false);
+  std::printf("vision only, ATE after Sim(3) alignment: no loop closing %.3f m; Sim(3) loop %.3f m "
+              "(%ld closed, scale %.4f); SE(3) loop %.3f m (%ld closed)\n",
+              off.ate_m, sim3.ate_m, static_cast<long>(sim3.closures),
+              sim3.loop_scales.empty() ? 0.0 : sim3.loop_scales.front(), se3.ate_m,
+              static_cast<long>(se3.closures));
+  std::printf("map units: %.3f m per unit (no loop closing)\n", off.metres_per_unit);
+  EXPECT_EQ(off.closures, 0);
+  EXPECT_EQ(sim3.resets, 0);
+  ASSERT_GE(sim3.closures, 1);
+  ASSERT_FALSE(sim3.loop_scales.empty());
+  EXPECT_NE(sim3.loop_scales.front(), 1.0);  // the scale was estimated
+  for (double s : se3.loop_scales) EXPECT_EQ(s, 1.0);
+  EXPECT_LT(sim3.ate_m, se3.ate_m);
 }
 
 TEST_F(LoopClosingTest, ACorrectionLargerThanTheDriftBoundIsRejected) {

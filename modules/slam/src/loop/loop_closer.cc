@@ -12,10 +12,36 @@
 #include "evp/slam/match/fuse_search.h"
 #include "evp/slam/match/projection_matcher.h"
 #include "evp/slam/module/tracker.h"
+#include "evp/slam/optimize/sim3_optimizer.h"
 #include "evp/slam/solve/sim3.h"
 
 namespace evp::slam {
 namespace {
+
+/// A keyframe's rigid cam_from_world after the world moves by `new_from_old`: the centre moves
+/// with the similarity, the orientation with its rotation (lengths scale, the camera does not).
+Eigen::Isometry3d MoveRigid(const Eigen::Isometry3d& cam_from_world, const Sim3& new_from_old) {
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = cam_from_world.linear() * new_from_old.rotation.transpose();
+  out.translation() = -(out.linear() * (new_from_old * cam_from_world.inverse().translation()));
+  return Orthonormalized(out);
+}
+
+/// The rigid pose [R | t] seen at scale `scale` (x_cam = scale * (R x + t)) as a similarity.
+Sim3 ToSim3(const Eigen::Isometry3d& cam_from_world, double scale) {
+  Sim3 s;
+  s.scale = scale;
+  s.rotation = cam_from_world.linear();
+  s.translation = scale * cam_from_world.translation();
+  return s;
+}
+
+Eigen::Isometry3d RigidOf(const Sim3& s) {
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = s.rotation;
+  p.translation() = s.translation / s.scale;
+  return Orthonormalized(p);
+}
 
 }  // namespace
 
@@ -25,23 +51,27 @@ void LoopCloser::Reset() {
   loop_edges_.clear();
 }
 
-LoopResult LoopCloser::Process(KeyFrameId kf, std::vector<LoopResult::Correction>* corrections) {
+LoopResult LoopCloser::Process(KeyFrameId kf, std::vector<LoopResult::Correction>* corrections,
+                               bool metric_map) {
+  const bool estimate_scale =
+      options_.scale == "estimated" || (options_.scale == "auto" && !metric_map);
   const auto t0 = std::chrono::steady_clock::now();
   LoopResult result;
   result.current = kf;
   std::lock_guard<std::mutex> lock(map_->mutex());
   for (KeyFrameId candidate : Detect(kf, &result)) {
-    Eigen::Isometry3d corrected;
+    Sim3 loop_from_current;
     std::vector<MapPointId> matches, loop_points;
     int inliers = 0;
-    if (!ComputeTransform(kf, candidate, &corrected, &matches, &loop_points, &inliers,
-                          &result.rejected)) {
+    if (!ComputeTransform(kf, candidate, estimate_scale, &loop_from_current, &matches,
+                          &loop_points, &inliers, &result.rejected)) {
       continue;
     }
     result.rejected.clear();
     result.loop = candidate;
     result.inliers = inliers;
-    Correct(kf, candidate, corrected, matches, loop_points, &result);
+    result.scale = loop_from_current.scale;
+    Correct(kf, candidate, loop_from_current, estimate_scale, matches, loop_points, &result);
     if (corrections) {
       corrections->insert(corrections->end(), result.corrections.begin(), result.corrections.end());
     }
@@ -120,9 +150,8 @@ std::vector<KeyFrameId> LoopCloser::Detect(KeyFrameId kf, LoopResult* result) {
   return enough;
 }
 
-bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
-                                  Eigen::Isometry3d* cam_from_world,
-                                  std::vector<MapPointId>* matches,
+bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id, bool estimate_scale,
+                                  Sim3* loop_from_current, std::vector<MapPointId>* matches,
                                   std::vector<MapPointId>* loop_points, int* inliers,
                                   std::string* why) {
   const KeyFrame* kf = map_->keyframe(kf_id);
@@ -176,9 +205,9 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
       a.push_back(map_->point(pairs[k].cur)->position_in_world);
       b.push_back(map_->point(pairs[k].loop)->position_in_world);
     }
-    return AlignUmeyama(a, b, false);
+    return AlignUmeyama(a, b, estimate_scale);
   };
-  // RANSAC over minimal sets of 3 pairs (scale fixed to 1: SE(3)).
+  // RANSAC over minimal sets of 3 pairs (SE(3), or Sim(3) with estimate_scale).
   std::mt19937 rng(static_cast<uint32_t>(kf_id.value * 7919 + cand_id.value));
   std::vector<int> best_inliers;
   const int n = static_cast<int>(pairs.size());
@@ -206,14 +235,9 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
     return false;
   }
   // Guided search: the points of the candidate and its covisibles, projected into the current
-  // keyframe with the transform; new pairs where the current keypoint has a point of its own.
-  Eigen::Isometry3d cur_from_loop = Eigen::Isometry3d::Identity();
-  {
-    const Sim3 inv = model->Inverse();
-    cur_from_loop.linear() = inv.rotation;
-    cur_from_loop.translation() = inv.translation;
-  }
-  *cam_from_world = Orthonormalized(kf->cam_from_world * cur_from_loop);
+  // keyframe with the transform (its pose moved into the loop's frame); new pairs where the
+  // current keypoint has a point of its own.
+  const Eigen::Isometry3d corrected = MoveRigid(kf->cam_from_world, *model);
   matches->assign(f.size(), MapPointId());
   std::vector<bool> taken(f.size(), false);
   std::unordered_set<MapPointId> seen;
@@ -225,7 +249,7 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
   loop_points->clear();
   std::vector<KeyFrameId> loop_kfs = {cand_id};
   for (const auto& [other, weight] : cand->covisibility) loop_kfs.push_back(other);
-  const Eigen::Vector3d center = cam_from_world->inverse().translation();
+  const Eigen::Vector3d center = corrected.inverse().translation();
   std::vector<ProjectionQuery> queries;
   std::vector<MapPointId> ids;
   cv::Mat desc;
@@ -239,7 +263,7 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
       if (!mp || mp->descriptor.empty()) continue;
       loop_points->push_back(mp_id);
       if (seen.count(mp_id)) continue;
-      const Eigen::Vector3d pc = *cam_from_world * mp->position_in_world;
+      const Eigen::Vector3d pc = corrected * mp->position_in_world;
       if (pc.z() <= 0) continue;
       const Eigen::Vector2d uv = f.intrinsics().Project(pc);
       if (!f.bounds().Contains(uv.x(), uv.y())) continue;
@@ -284,12 +308,47 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
     use.swap(keep);
     if (static_cast<int>(use.size()) < 3) break;
   }
-  {
-    const Sim3 inv = model->Inverse();
-    cur_from_loop.linear() = inv.rotation;
-    cur_from_loop.translation() = inv.translation;
+  if (estimate_scale && static_cast<int>(use.size()) >= 3) {
+    // The scale of a 3D-3D fit is poor (monocular depths): refine the similarity by
+    // reprojection in both keyframes, on the pairs the candidate observes (ORB-SLAM2's
+    // OptimizeSim3), and keep the pairs that still reproject.
+    std::vector<Sim3Match> two_view;
+    for (int k : use) {
+      const Pair& p = pairs[k];
+      const MapPoint* loop_mp = map_->point(p.loop);
+      int ci = p.cand_index;
+      if (ci < 0) {
+        const auto it = loop_mp->observations.find(cand_id);
+        if (it == loop_mp->observations.end()) continue;
+        ci = it->second;
+      }
+      const auto& kp1 = f.keypoint(p.kf_index);
+      const auto& kp2 = cf.keypoint(ci);
+      two_view.push_back({kf->cam_from_world * map_->point(p.cur)->position_in_world,
+                          cand->cam_from_world * loop_mp->position_in_world,
+                          {kp1.pt.x, kp1.pt.y}, {kp2.pt.x, kp2.pt.y},
+                          f.scales().inv_sigma2[kp1.octave], cf.scales().inv_sigma2[kp2.octave]});
+    }
+    const auto to_sim3 = [](const Eigen::Isometry3d& p) {
+      Sim3 s;
+      s.rotation = p.linear();
+      s.translation = p.translation();
+      return s;
+    };
+    const Sim3 t1w = to_sim3(kf->cam_from_world), t2w = to_sim3(cand->cam_from_world);
+    const Sim3 initial = t1w * model->Inverse() * t2w.Inverse();  // cam1_from_cam2
+    const Sim3RefineResult refined =
+        RefineSim3(Sim3RefineOptions{}, f.intrinsics(), cf.intrinsics(), two_view, initial);
+    if (refined.success && refined.num_inliers >= options_.min_ransac_inliers) {
+      model = (t1w.Inverse() * refined.cam1_from_cam2 * t2w).Inverse();
+      std::vector<int> keep;
+      for (int k : use) {
+        if (reprojects(pairs[k], *model)) keep.push_back(k);
+      }
+      use.swap(keep);
+    }
   }
-  *cam_from_world = Orthonormalized(kf->cam_from_world * cur_from_loop);
+  *loop_from_current = *model;
   for (auto& m : *matches) m = MapPointId();
   for (int k : use) (*matches)[pairs[k].kf_index] = pairs[k].loop;
   *inliers = static_cast<int>(use.size());
@@ -301,7 +360,7 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id,
   // metric map is a small fraction of the path flown in between; a repeating texture (tiles,
   // crop rows) can fit a transform one period off, which this rejects.
   const double correction_m =
-      (cam_from_world->inverse().translation() - kf->CenterInWorld()).norm();
+      ((*loop_from_current) * kf->CenterInWorld() - kf->CenterInWorld()).norm();
   if (correction_m > options_.max_correction_m +
                          options_.max_correction_path_fraction * PathLength(cand_id, kf_id)) {
     *why = "implausible_correction";
@@ -341,8 +400,8 @@ int LoopCloser::FuseInto(KeyFrameId target_id, const std::vector<MapPointId>& po
   return fused;
 }
 
-void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isometry3d& corrected,
-                         const std::vector<MapPointId>& matches,
+void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Sim3& loop_from_current,
+                         bool estimate_scale, const std::vector<MapPointId>& matches,
                          const std::vector<MapPointId>& loop_points, LoopResult* result) {
   // Poses before the loop (the measurements of the essential graph's old edges).
   std::map<KeyFrameId, Eigen::Isometry3d> old_pose;
@@ -354,25 +413,28 @@ void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isom
   for (KeyFrameId id : connected) {
     for (const auto& [other, weight] : map_->keyframe(id)->covisibility) previous_links[id].insert(other);
   }
-  // 1. Move the current keyframe, its covisibles and their points by the loop transform.
-  const Eigen::Isometry3d world_from_kf_old = old_pose[kf_id].inverse();
-  std::unordered_set<MapPointId> moved;
+  // 1. Move the current keyframe, its covisibles and their points by the loop transform. Each
+  // keyframe's similarity cam_from_world (its old local scale) is kept for the essential graph:
+  // 1 / scale for the moved ones, 1 for the others.
+  const Eigen::Vector3d center_before = map_->keyframe(kf_id)->CenterInWorld();
+  std::unordered_map<KeyFrameId, double> local_scale;
+  // Which keyframe moved each point: in step 5 the point follows that keyframe, not its anchor
+  // (ORB-SLAM2's mnCorrectedReference), since it was moved into that keyframe's frame.
+  std::unordered_map<MapPointId, KeyFrameId> moved;
   for (KeyFrameId id : connected) {
     KeyFrame* k = map_->mutable_keyframe(id);
-    const Eigen::Isometry3d new_pose = Orthonormalized(old_pose[id] * world_from_kf_old * corrected);
-    const Eigen::Isometry3d new_from_old = new_pose.inverse() * old_pose[id];
     for (MapPointId mp_id : k->points) {
       MapPoint* mp = map_->mutable_point(mp_id);
-      if (!mp || !moved.insert(mp_id).second) continue;
-      mp->position_in_world = new_from_old * mp->position_in_world;
+      if (!mp || !moved.emplace(mp_id, id).second) continue;
+      mp->position_in_world = loop_from_current * mp->position_in_world;
     }
-    k->cam_from_world = new_pose;
+    k->cam_from_world = MoveRigid(old_pose[id], loop_from_current);
+    local_scale[id] = 1.0 / loop_from_current.scale;
   }
-  for (MapPointId id : moved) {
+  for (const auto& [id, by] : moved) {
     if (map_->HasPoint(id)) map_->UpdateNormalAndDepth(id);
   }
-  result->correction_m =
-      (map_->keyframe(kf_id)->CenterInWorld() - world_from_kf_old.translation()).norm();
+  result->correction_m = (map_->keyframe(kf_id)->CenterInWorld() - center_before).norm();
   // 2. Fuse: the current keyframe's matches, then the loop points into the connected keyframes.
   int fused = 0;
   for (int i = 0; i < static_cast<int>(matches.size()); ++i) {
@@ -404,10 +466,17 @@ void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isom
   // 4. Essential graph: spanning tree, strong covisibility, old loop edges (measured with the
   // poses before the loop) and the new loop links (measured with the corrected poses).
   std::vector<PoseGraphNode> nodes;
+  std::vector<Sim3> before;  // each node's similarity as it enters the graph
   std::unordered_map<KeyFrameId, int> index;
   for (KeyFrameId id : map_->KeyFrameIds()) {
     index[id] = static_cast<int>(nodes.size());
-    nodes.push_back({id.value, map_->keyframe(id)->cam_from_world, id == loop_id});
+    const auto it = local_scale.find(id);
+    before.push_back(ToSim3(map_->keyframe(id)->cam_from_world,
+                            it == local_scale.end() ? 1.0 : it->second));
+    Eigen::Isometry3d sim_pose = Eigen::Isometry3d::Identity();
+    sim_pose.linear() = before.back().rotation;
+    sim_pose.translation() = before.back().translation;
+    nodes.push_back({id.value, sim_pose, id == loop_id, before.back().scale});
   }
   std::vector<PoseGraphEdge> edges;
   std::set<std::pair<int, int>> have;
@@ -415,9 +484,13 @@ void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isom
     if (!index.count(a) || !index.count(b) || a == b) return;
     const int i = index[a], j = index[b];
     if (!have.insert({std::min(i, j), std::max(i, j)}).second) return;
-    const Eigen::Isometry3d pa = corrected_measure ? nodes[i].cam_from_world : old_pose[a];
-    const Eigen::Isometry3d pb = corrected_measure ? nodes[j].cam_from_world : old_pose[b];
-    edges.push_back({i, j, pa * pb.inverse(), 1.0});
+    const Sim3 sa = corrected_measure ? before[i] : ToSim3(old_pose[a], 1.0);
+    const Sim3 sb = corrected_measure ? before[j] : ToSim3(old_pose[b], 1.0);
+    const Sim3 ij = sa * sb.Inverse();
+    Eigen::Isometry3d i_from_j = Eigen::Isometry3d::Identity();
+    i_from_j.linear() = ij.rotation;
+    i_from_j.translation() = ij.translation;
+    edges.push_back({i, j, i_from_j, 1.0, ij.scale});
   };
   for (const auto& [a, b] : loop_links) add_edge(a, b, true);
   for (const auto& [id, k] : map_->keyframes()) {
@@ -428,22 +501,33 @@ void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isom
   }
   for (const auto& [a, b] : loop_edges_) add_edge(a, b, false);
   add_edge(kf_id, loop_id, true);
-  const PoseGraphResult solved = OptimizePoseGraph(options_.pose_graph, nodes, edges);
+  PoseGraphOptions graph_options = options_.pose_graph;
+  graph_options.estimate_scale = estimate_scale;
+  const PoseGraphResult solved = OptimizePoseGraph(graph_options, nodes, edges);
+  std::unordered_map<KeyFrameId, double> length_factor;  // lengths around a keyframe grew by
   if (!solved.success) {
     result->rejected = "pose_graph";
     // The loop-side fusion stands; the moved keyframes stay where the transform put them.
   } else {
-    // 5. Write back: poses, and every point moved with its reference keyframe.
-    std::unordered_map<KeyFrameId, Eigen::Isometry3d> new_from_before;
+    // 5. Write back: poses, and every point moved with its reference keyframe
+    // (x' = S_after^-1 * S_before * x; ORB-SLAM2 corrects points the same way).
+    std::unordered_map<KeyFrameId, Sim3> new_from_before;
     for (std::size_t n = 0; n < nodes.size(); ++n) {
       const KeyFrameId id(nodes[n].id);
-      const Eigen::Isometry3d after = Orthonormalized(solved.nodes[n].cam_from_world);
-      new_from_before[id] = after.inverse() * nodes[n].cam_from_world;
-      map_->mutable_keyframe(id)->cam_from_world = after;
+      Sim3 after;
+      after.scale = solved.nodes[n].scale;
+      after.rotation = Orthonormalized(solved.nodes[n].cam_from_world).linear();
+      after.translation = solved.nodes[n].cam_from_world.translation();
+      new_from_before[id] = after.Inverse() * before[n];
+      map_->mutable_keyframe(id)->cam_from_world = RigidOf(after);
+      length_factor[id] = 1.0 / after.scale;
     }
     for (MapPointId id : map_->PointIds()) {
       MapPoint* mp = map_->mutable_point(id);
-      auto it = new_from_before.find(map_->AnchorKeyFrame(*mp));
+      const auto by = moved.find(id);
+      auto it = new_from_before.find(by != moved.end() && map_->HasKeyFrame(by->second)
+                                         ? by->second
+                                         : map_->AnchorKeyFrame(*mp));
       if (it == new_from_before.end()) continue;
       mp->position_in_world = it->second * mp->position_in_world;
       map_->UpdateNormalAndDepth(id);
@@ -456,7 +540,14 @@ void LoopCloser::Correct(KeyFrameId kf_id, KeyFrameId loop_id, const Eigen::Isom
   if (map_epoch_) ++*map_epoch_;
   for (const auto& [id, k] : map_->keyframes()) {
     auto it = old_pose.find(id);
-    if (it != old_pose.end()) result->corrections.push_back({id, it->second, k->cam_from_world});
+    if (it == old_pose.end()) continue;
+    double factor = 1.0;
+    if (const auto f = length_factor.find(id); f != length_factor.end()) {
+      factor = f->second;
+    } else if (const auto l = local_scale.find(id); l != local_scale.end()) {
+      factor = 1.0 / l->second;  // the pose graph failed: moved by the loop transform only
+    }
+    result->corrections.push_back({id, it->second, k->cam_from_world, factor});
   }
 }
 

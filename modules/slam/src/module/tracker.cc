@@ -470,11 +470,13 @@ void Tracker::ApplySimilarity(double s, const Eigen::Isometry3d& new_from_old) {
 }
 
 void Tracker::ApplyKeyFrameCorrection(KeyFrameId kf, const Eigen::Isometry3d& old_cam_from_world,
-                                      const Eigen::Isometry3d& new_cam_from_world) {
+                                      const Eigen::Isometry3d& new_cam_from_world, double scale) {
   if (!last_.cam_from_world || last_.reference_keyframe != kf) return;
-  // cam_from_world' = cam_from_ref * ref'_from_world, cam_from_ref unchanged.
-  last_.cam_from_world = Orthonormalized(*last_.cam_from_world * old_cam_from_world.inverse() *
-                                         new_cam_from_world);
+  // cam_from_world' = cam_from_ref * ref'_from_world, cam_from_ref's translation scaled.
+  Eigen::Isometry3d cam_from_ref = *last_.cam_from_world * old_cam_from_world.inverse();
+  cam_from_ref.translation() *= scale;
+  last_.cam_from_world = Orthonormalized(cam_from_ref * new_cam_from_world);
+  if (velocity_) velocity_->translation() *= scale;
 }
 
 }  // namespace evp::slam

@@ -147,7 +147,12 @@ void Slam::LoopCloserLoop() {
 double Slam::CloseLoops(KeyFrameId kf) {
   if (!loop_closer_) return 0;
   // The corrections reach the tracker (pending, map mutex) under the same lock as the map's.
-  LoopResult r = loop_closer_->Process(kf, &pending_corrections_);
+  bool metric = false;
+  {
+    std::lock_guard<std::mutex> lock(map_->mutex());
+    metric = metric_;
+  }
+  LoopResult r = loop_closer_->Process(kf, &pending_corrections_, metric);
   const auto us = [](double ms) { return static_cast<int64_t>(ms * 1000.0 + 0.5); };
   counters_.Add("loop.keyframes");
   counters_.Add("loop.us.total", us(r.duration_ms));
@@ -166,9 +171,9 @@ double Slam::CloseLoops(KeyFrameId kf) {
     }
     if (r.accepted) {
       spdlog::info("loop closed: keyframe {} (t {} us) -> {} (t {} us), {} inliers, {} points "
-                   "fused, keyframe moved {:.3f} m, {:.1f} ms",
+                   "fused, keyframe moved {:.3f} m, scale {:.4f}, {:.1f} ms",
                    r.current.value, ta, r.loop.value, tb, r.inliers, r.fused, r.correction_m,
-                   r.duration_ms);
+                   r.scale, r.duration_ms);
     } else {
       spdlog::debug("loop at keyframe {} (t {} us) rejected: {}", r.current.value, ta, r.rejected);
     }
@@ -178,6 +183,7 @@ double Slam::CloseLoops(KeyFrameId kf) {
     counters_.Add("loop.fused_points", r.fused);
     std::lock_guard<std::mutex> lock(loop_stats_mutex_);
     loop_ms_.push_back(r.duration_ms);
+    loop_scales_.push_back(r.scale);
   } else if (r.detected) {
     counters_.Add("loop.rejected");
     counters_.Add("loop.rejected." + (r.rejected.empty() ? std::string("transform") : r.rejected));
@@ -188,6 +194,11 @@ double Slam::CloseLoops(KeyFrameId kf) {
 std::vector<double> Slam::LoopDurationsMs() const {
   std::lock_guard<std::mutex> lock(loop_stats_mutex_);
   return loop_ms_;
+}
+
+std::vector<double> Slam::LoopScales() const {
+  std::lock_guard<std::mutex> lock(loop_stats_mutex_);
+  return loop_scales_;
 }
 
 void Slam::MapperLoop() {
@@ -249,7 +260,7 @@ void Slam::ApplyPendingLocked() {
   for (const auto& sim : pending_) tracker_->ApplySimilarity(sim.scale, sim.new_from_old);
   pending_.clear();
   for (const auto& c : pending_corrections_) {
-    tracker_->ApplyKeyFrameCorrection(c.kf, c.old_cam_from_world, c.new_cam_from_world);
+    tracker_->ApplyKeyFrameCorrection(c.kf, c.old_cam_from_world, c.new_cam_from_world, c.scale);
   }
   pending_corrections_.clear();
 }

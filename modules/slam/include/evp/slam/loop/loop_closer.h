@@ -4,12 +4,13 @@
 /// keyframes), the relative transform, loop fusion, essential-graph optimisation and point
 /// correction.
 ///
-/// The transform is SE(3) with the scale fixed to 1: with telemetry the map is metric (scale set
-/// at initialisation and kept by the height corrections of WorldAligner), so a loop has no scale
-/// to correct (without telemetry scale drift stays uncorrected: Sim(3) is not implemented). It is
-/// the SE(3) form of ORB-SLAM's Sim3Solver + SearchBySim3 + OptimizeSim3: 3D-3D pairs of map
+/// The transform is SE(3) with the scale fixed to 1 when the map is metric (telemetry: scale set
+/// at initialisation and kept by the height corrections of WorldAligner), and Sim(3) when it is
+/// not (`scale: auto`): then the loop also measures the scale drift, and the essential graph is
+/// a Sim(3) graph (ORB-SLAM2's monocular loop closing). It is ORB-SLAM's Sim3Solver +
+/// SearchBySim3 + OptimizeSim3 in this form: 3D-3D pairs of map
 /// points matched by BoW between the two keyframes, RANSAC over minimal sets of 3 with Umeyama
-/// (scale fixed) and ORB-SLAM's reprojection test in both keyframes, a guided projection search
+/// and ORB-SLAM's reprojection test in both keyframes, a guided projection search
 /// of the loop keyframe's local map, and a refit on every pair that reprojects. (A first version
 /// took the pose of the current keyframe by PnP against the loop points alone; with the small,
 /// one-sided overlap of two downward views it fell into the tilt/shift ambiguity of a planar
@@ -33,6 +34,7 @@
 #include "evp/slam/data/map.h"
 #include "evp/slam/match/matcher_options.h"
 #include "evp/slam/optimize/pose_graph.h"
+#include "evp/slam/solve/sim3.h"
 #include "evp/slam/place/keyframe_database.h"
 #include "evp/slam/place/place_options.h"
 #include "evp/slam/place/vocabulary.h"
@@ -63,7 +65,10 @@ struct LoopOptions {
   /// one period off. Map units (m with telemetry); a fraction of the path, 0-1.
   double max_correction_m = 0.3;
   double max_correction_path_fraction = 0.01;
-  PoseGraphOptions pose_graph;
+  /// The loop transform's scale: "auto" = Sim(3) when the map is not metric (no telemetry),
+  /// SE(3) when it is; "fixed" = always SE(3); "estimated" = always Sim(3).
+  std::string scale = "auto";
+  PoseGraphOptions pose_graph;  ///< its estimate_scale is set per loop from `scale`
 
   template <class V>
   void Fields(V& v) {
@@ -82,6 +87,7 @@ struct LoopOptions {
     v("fuse_min_view_cos", fuse_min_view_cos, "cosine");
     v("max_correction_m", max_correction_m, "m");
     v("max_correction_path_fraction", max_correction_path_fraction, "fraction");
+    v("scale", scale, "auto|fixed|estimated");
     v("pose_graph", pose_graph, "");
   }
   void Check() const {
@@ -99,6 +105,8 @@ struct LoopOptions {
                      "loop.fuse_min_view_cos in [-1, 1]");
     EVP_CONFIG_CHECK(max_correction_m >= 0 && max_correction_path_fraction >= 0,
                      "loop.max_correction_m and max_correction_path_fraction >= 0");
+    EVP_CONFIG_CHECK(scale == "auto" || scale == "fixed" || scale == "estimated",
+                     "loop.scale must be auto, fixed or estimated");
     pose_graph.Check();
   }
 };
@@ -112,12 +120,15 @@ struct LoopResult {
   KeyFrameId current, loop;
   int inliers = 0;              ///< matches supporting the transform
   int fused = 0;                ///< map points fused across the loop
-  double correction_m = 0;      ///< how far the current keyframe moved, m
+  double correction_m = 0;      ///< how far the current keyframe moved, m (map units)
+  double scale = 1.0;           ///< the loop transform's scale (1 for SE(3))
   double duration_ms = 0;       ///< the whole step, wall time
-  /// Every keyframe's pose before and after (for the tracker's last frame).
+  /// Every keyframe's pose before and after (for the tracker's last frame), and the factor by
+  /// which lengths around it grew (1 unless the loop was Sim(3)).
   struct Correction {
     KeyFrameId kf;
     Eigen::Isometry3d old_cam_from_world, new_cam_from_world;
+    double scale = 1.0;
   };
   std::vector<Correction> corrections;
 };
@@ -137,7 +148,9 @@ class LoopCloser {
   /// loop is closed, its corrections are also appended to `corrections` (may be null) before
   /// the map's mutex is released, so that the tracker sees the corrected map and the
   /// correction of its last frame together.
-  LoopResult Process(KeyFrameId kf, std::vector<LoopResult::Correction>* corrections = nullptr);
+  /// `metric_map`: the map has a metric scale (decides the transform for `scale: auto`).
+  LoopResult Process(KeyFrameId kf, std::vector<LoopResult::Correction>* corrections = nullptr,
+                     bool metric_map = true);
   /// Forgets the consistency groups and loop edges (after a map reset).
   void Reset();
 
@@ -148,10 +161,12 @@ class LoopCloser {
   };
   std::vector<KeyFrameId> Detect(KeyFrameId kf, LoopResult* result);
   /// Pose of `kf` in the map of `candidate`; fills the keypoint -> loop point matches.
-  bool ComputeTransform(KeyFrameId kf, KeyFrameId candidate, Eigen::Isometry3d* cam_from_world,
-                        std::vector<MapPointId>* matches, std::vector<MapPointId>* loop_points,
-                        int* inliers, std::string* why);
-  void Correct(KeyFrameId kf, KeyFrameId loop, const Eigen::Isometry3d& corrected,
+  /// The similarity loop_from_current (current map frame -> the loop's), scale 1 unless
+  /// `estimate_scale`.
+  bool ComputeTransform(KeyFrameId kf, KeyFrameId candidate, bool estimate_scale,
+                        Sim3* loop_from_current, std::vector<MapPointId>* matches,
+                        std::vector<MapPointId>* loop_points, int* inliers, std::string* why);
+  void Correct(KeyFrameId kf, KeyFrameId loop, const Sim3& loop_from_current, bool estimate_scale,
                const std::vector<MapPointId>& matches, const std::vector<MapPointId>& loop_points,
                LoopResult* result);
   int FuseInto(KeyFrameId target, const std::vector<MapPointId>& points);

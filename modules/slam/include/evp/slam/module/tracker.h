@@ -111,9 +111,11 @@ class Tracker {
   void ApplySimilarity(double scale, const Eigen::Isometry3d& new_from_old);
   /// Keyframe `kf` moved from `old_cam_from_world` to `new_cam_from_world` (a loop correction):
   /// if it is the last frame's reference, the last frame moves with it (ORB-SLAM2 re-expresses
-  /// the last frame relative to its reference keyframe at each frame).
+  /// the last frame relative to its reference keyframe at each frame). `scale`: lengths around
+  /// the keyframe grew by this factor (a Sim(3) loop); the offset from the reference and the
+  /// motion model's translation grow with them.
   void ApplyKeyFrameCorrection(KeyFrameId kf, const Eigen::Isometry3d& old_cam_from_world,
-                               const Eigen::Isometry3d& new_cam_from_world);
+                               const Eigen::Isometry3d& new_cam_from_world, double scale = 1.0);
   /// Adds bag-of-words relocalisation over the whole map (ORB-SLAM2 Tracking::Relocalization)
   /// to the local candidates. The pointers must outlive the tracker and are read under the
   /// map's mutex (as Track() is called); null disables it.

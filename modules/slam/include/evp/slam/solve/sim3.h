@@ -19,6 +19,14 @@ struct Sim3 {
   Eigen::Vector3d operator*(const Eigen::Vector3d& x) const {
     return scale * (rotation * x) + translation;
   }
+  /// Composition: (this * o)(x) = this(o(x)).
+  Sim3 operator*(const Sim3& o) const {
+    Sim3 c;
+    c.scale = scale * o.scale;
+    c.rotation = rotation * o.rotation;
+    c.translation = scale * (rotation * o.translation) + translation;
+    return c;
+  }
   /// The inverse similarity (a_from_b).
   Sim3 Inverse() const {
     Sim3 s;

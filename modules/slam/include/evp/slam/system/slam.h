@@ -174,6 +174,8 @@ class Slam {
   void WaitForMapping();
   /// Wall time of every loop closed so far (the whole loop-closing step), ms. Any thread.
   std::vector<double> LoopDurationsMs() const;
+  /// Scale of every loop closed so far (1 for an SE(3) loop, Sim(3) otherwise). Any thread.
+  std::vector<double> LoopScales() const;
 
  private:
   struct FrameRecord {
@@ -252,6 +254,7 @@ class Slam {
   std::atomic<bool> loop_busy_{false};
   mutable std::mutex loop_stats_mutex_;
   std::vector<double> loop_ms_;  // guarded by loop_stats_mutex_
+  std::vector<double> loop_scales_;  // guarded by loop_stats_mutex_
   std::mutex idle_mutex_;
   std::condition_variable idle_cv_;
 
