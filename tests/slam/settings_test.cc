@@ -78,6 +78,22 @@ TEST(Settings, EvpYamlStrict) {
     EXPECT_NE(std::string(e.what()).find("tracking.keyfrme"), std::string::npos) << e.what();
   }
   EXPECT_THROW(LoadSettings(Write("evp_bad2.yaml", "threading: maybe\n"), &o), ConfigError);
+  // Options added in session 8: a bad value is refused with its name.
+  for (const char* bad : {"loop: {scale: sometimes}\n", "mapping: {ba_all_free_max_keyframes: -1}\n",
+                          "loop: {pose_graph: {log_scale_sigma: 0}}\n"}) {
+    const SlamOptions before = o;
+    try {
+      LoadSettings(Write("evp_bad3.yaml", bad), &o);
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_TRUE(what.find("loop.scale") != std::string::npos ||
+                  what.find("ba_all_free_max_keyframes") != std::string::npos ||
+                  what.find("log_scale_sigma") != std::string::npos)
+          << what;
+    }
+    EXPECT_EQ(o.loop.scale, before.loop.scale);
+  }
   // The printed options read back.
   SlamOptions back;
   ReadOptions(ParseYaml(OptionsToYaml(o), "printed"), "", &back);

@@ -329,13 +329,7 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id, bool est
                           {kp1.pt.x, kp1.pt.y}, {kp2.pt.x, kp2.pt.y},
                           f.scales().inv_sigma2[kp1.octave], cf.scales().inv_sigma2[kp2.octave]});
     }
-    const auto to_sim3 = [](const Eigen::Isometry3d& p) {
-      Sim3 s;
-      s.rotation = p.linear();
-      s.translation = p.translation();
-      return s;
-    };
-    const Sim3 t1w = to_sim3(kf->cam_from_world), t2w = to_sim3(cand->cam_from_world);
+    const Sim3 t1w = ToSim3(kf->cam_from_world, 1.0), t2w = ToSim3(cand->cam_from_world, 1.0);
     const Sim3 initial = t1w * model->Inverse() * t2w.Inverse();  // cam1_from_cam2
     const Sim3RefineResult refined =
         RefineSim3(Sim3RefineOptions{}, f.intrinsics(), cf.intrinsics(), two_view, initial);

@@ -37,7 +37,8 @@ struct PoseGraphOptions {
   void Check() const {
     EVP_CONFIG_CHECK(max_iterations >= 1, "pose_graph.max_iterations >= 1");
     EVP_CONFIG_CHECK(rotation_sigma_rad > 0 && translation_sigma_m > 0 && log_scale_sigma > 0,
-                     "pose_graph sigmas > 0");
+                     "pose_graph: rotation_sigma_rad, translation_sigma_m and log_scale_sigma "
+                     "must be > 0");
     EVP_CONFIG_CHECK(max_time_s >= 0, "pose_graph.max_time_s >= 0");
   }
 };
