@@ -61,15 +61,17 @@ LoopRun Fly(const test::RenderedFlight& f, bool loop, const LoopOptions* loop_op
   SlamOptions o = f.Options();
   if (loop_options) o.loop = *loop_options;
   o.loop.enabled = loop;  // off by default (loop.enabled)
-  // Vision-only map (as ORB-SLAM): with the attitude prior (world.attitude_prior_sigma_deg) the
-  // open-loop error of this flight falls from 0.088 to 0.064 m and closing the loop currently
-  // makes it worse (0.084 m): an open defect of loop closing with the prior (issue 3).
+  // Vision-only map (as ORB-SLAM), so that there is drift to correct: with the attitude prior
+  // (world.attitude_prior_sigma_deg) the open-loop error of this flight is 0.031 m and the loop
+  // takes it to 0.025 m (measured).
   o.world.attitude_prior_sigma_deg = 0;
   Slam slam(o);
   std::map<int64_t, int> frame_of;
   LoopRun out;
   for (std::size_t i = 0; i < f.images.size(); ++i) {
-    if (telemetry) EXPECT_TRUE(slam.AddTelemetry(f.TelemetryAt(static_cast<int>(i))));
+    if (telemetry) {
+      EXPECT_TRUE(slam.AddTelemetry(f.TelemetryAt(static_cast<int>(i))));
+    }
     const TrackResult r = slam.TrackImage(f.images[i], f.utime_us[i]);
     frame_of[f.utime_us[i]] = static_cast<int>(i);
     out.tracked += r.pose_valid;
@@ -152,16 +154,10 @@ TEST_F(LoopClosingTest, SyncModeIsDeterministic) {
 }
 
 // Without telemetry the map is up to scale and its scale drifts: the loop is measured as a
-// Sim(3) (refined by reprojection in both keyframes) and the essential graph is a Sim(3) graph
-// (ORB-SLAM2 monocular). Against an SE(3) loop (scale: fixed, what a map without telemetry got
-// before) and the same run without loop closing.
-//
-// Open defect (issue 3): on this flight closing the loop without telemetry still makes the
-// trajectory worse than not closing it (measured: 0.065 m without, 0.157 m Sim(3), 0.168 m
-// SE(3)): the transform moves the keyframe 0.048 units = 0.61 m where the drift is a fraction
-// of that. On the indoor circle (evp-slam-run, world.use_telemetry false) the Sim(3) loop
-// helps: 0.0089 -> 0.0061 m (SE(3): 0.0104 m). So the test asserts the Sim(3) machinery and
-// that it beats the SE(3) loop, not yet that it beats no loop closing.
+// Sim(3) (the current keyframe resected over the loop's points, the scale from depth ratios,
+// loop_resection.h) and the essential graph is a Sim(3) graph (ORB-SLAM2 monocular). Against
+// the same run without loop closing, and an SE(3) loop (scale: fixed, what a map without
+// telemetry got before). Measured: 0.065 m without, 0.036 m Sim(3), 0.051 m SE(3).
 TEST_F(LoopClosingTest, WithoutTelemetryTheLoopIsASim3) {
   const LoopRun off = Fly(*flight_, false, nullptr, false);
   const LoopRun sim3 = Fly(*flight_, true, nullptr, false);
@@ -180,15 +176,16 @@ TEST_F(LoopClosingTest, WithoutTelemetryTheLoopIsASim3) {
   ASSERT_FALSE(sim3.loop_scales.empty());
   EXPECT_NE(sim3.loop_scales.front(), 1.0);  // the scale was estimated
   for (double s : se3.loop_scales) EXPECT_EQ(s, 1.0);
+  EXPECT_LT(sim3.ate_m, 0.8 * off.ate_m);
   EXPECT_LT(sim3.ate_m, se3.ate_m);
 }
 
 TEST_F(LoopClosingTest, ACorrectionLargerThanTheDriftBoundIsRejected) {
-  // The loop above moves its keyframe about 0.24 m after some 75 m of path; with a bound of
-  // 0.05 m + 0.1 % of the path (0.13 m) that is implausible, and no loop is closed.
+  // The loop above moves its keyframe about 0.12 m after some 75 m of path; with a bound of
+  // 0.02 m + 0.05 % of the path (0.06 m) that is implausible, and no loop is closed.
   LoopOptions tight;
-  tight.max_correction_m = 0.05;
-  tight.max_correction_path_fraction = 0.001;
+  tight.max_correction_m = 0.02;
+  tight.max_correction_path_fraction = 0.0005;
   const LoopRun r = Fly(*flight_, true, &tight);
   std::printf("tight bound: %ld closed, %ld detected, %ld rejected as implausible\n",
               static_cast<long>(r.closures), static_cast<long>(r.detected),

@@ -78,9 +78,11 @@ TEST(Settings, EvpYamlStrict) {
     EXPECT_NE(std::string(e.what()).find("tracking.keyfrme"), std::string::npos) << e.what();
   }
   EXPECT_THROW(LoadSettings(Write("evp_bad2.yaml", "threading: maybe\n"), &o), ConfigError);
-  // Options added in session 8: a bad value is refused with its name.
+  // Options added in sessions 8 and 9: a bad value is refused with its name.
   for (const char* bad : {"loop: {scale: sometimes}\n", "mapping: {ba_all_free_max_keyframes: -1}\n",
-                          "loop: {pose_graph: {log_scale_sigma: 0}}\n"}) {
+                          "loop: {pose_graph: {log_scale_sigma: 0}}\n",
+                          "loop: {resection: {min_inliers: 2}}\n",
+                          "loop: {resection: {pose: {rounds: 0}}}\n"}) {
     const SlamOptions before = o;
     try {
       LoadSettings(Write("evp_bad3.yaml", bad), &o);
@@ -89,7 +91,8 @@ TEST(Settings, EvpYamlStrict) {
       const std::string what = e.what();
       EXPECT_TRUE(what.find("loop.scale") != std::string::npos ||
                   what.find("ba_all_free_max_keyframes") != std::string::npos ||
-                  what.find("log_scale_sigma") != std::string::npos)
+                  what.find("log_scale_sigma") != std::string::npos ||
+                  what.find("loop.resection") != std::string::npos)
           << what;
     }
     EXPECT_EQ(o.loop.scale, before.loop.scale);

@@ -12,7 +12,6 @@
 #include "evp/slam/match/fuse_search.h"
 #include "evp/slam/match/projection_matcher.h"
 #include "evp/slam/module/tracker.h"
-#include "evp/slam/optimize/sim3_optimizer.h"
 #include "evp/slam/solve/sim3.h"
 
 namespace evp::slam {
@@ -308,43 +307,44 @@ bool LoopCloser::ComputeTransform(KeyFrameId kf_id, KeyFrameId cand_id, bool est
     use.swap(keep);
     if (static_cast<int>(use.size()) < 3) break;
   }
-  if (estimate_scale && static_cast<int>(use.size()) >= 3) {
-    // The scale of a 3D-3D fit is poor (monocular depths): refine the similarity by
-    // reprojection in both keyframes, on the pairs the candidate observes (ORB-SLAM2's
-    // OptimizeSim3), and keep the pairs that still reproject.
-    std::vector<Sim3Match> two_view;
+  // The transform by resection over every loop point the current keyframe sees (3D-3D pairs and
+  // the guided search's matches), its scale from the depth ratios (loop_resection.h).
+  std::vector<MapPointId> loop_of = *matches;
+  for (int k : use) loop_of[pairs[k].kf_index] = pairs[k].loop;
+  std::vector<LoopObservation> observations;
+  std::vector<int> observed_keypoint;
+  for (std::size_t i = 0; i < loop_of.size(); ++i) {
+    if (!map_->HasPoint(loop_of[i])) continue;
+    const auto& kp = f.keypoint(static_cast<int>(i));
+    LoopObservation o;
+    o.loop = {map_->point(loop_of[i])->position_in_world, {kp.pt.x, kp.pt.y},
+              f.scales().inv_sigma2[kp.octave]};
+    if (map_->HasPoint(kf->points[i])) {
+      o.current_point_in_world = map_->point(kf->points[i])->position_in_world;
+    }
+    observations.push_back(o);
+    observed_keypoint.push_back(static_cast<int>(i));
+  }
+  const auto resection = ResectLoop(options_.resection, f.intrinsics(), kf->cam_from_world, *model,
+                                    observations, estimate_scale);
+  if (!resection) {
+    *why = "resection";
+    return false;
+  }
+  model = resection->loop_from_current;
+  {
+    std::vector<int> keep;
     for (int k : use) {
-      const Pair& p = pairs[k];
-      const MapPoint* loop_mp = map_->point(p.loop);
-      int ci = p.cand_index;
-      if (ci < 0) {
-        const auto it = loop_mp->observations.find(cand_id);
-        if (it == loop_mp->observations.end()) continue;
-        ci = it->second;
-      }
-      const auto& kp1 = f.keypoint(p.kf_index);
-      const auto& kp2 = cf.keypoint(ci);
-      two_view.push_back({kf->cam_from_world * map_->point(p.cur)->position_in_world,
-                          cand->cam_from_world * loop_mp->position_in_world,
-                          {kp1.pt.x, kp1.pt.y}, {kp2.pt.x, kp2.pt.y},
-                          f.scales().inv_sigma2[kp1.octave], cf.scales().inv_sigma2[kp2.octave]});
+      if (reprojects(pairs[k], *model)) keep.push_back(k);
     }
-    const Sim3 t1w = ToSim3(kf->cam_from_world, 1.0), t2w = ToSim3(cand->cam_from_world, 1.0);
-    const Sim3 initial = t1w * model->Inverse() * t2w.Inverse();  // cam1_from_cam2
-    const Sim3RefineResult refined =
-        RefineSim3(Sim3RefineOptions{}, f.intrinsics(), cf.intrinsics(), two_view, initial);
-    if (refined.success && refined.num_inliers >= options_.min_ransac_inliers) {
-      model = (t1w.Inverse() * refined.cam1_from_cam2 * t2w).Inverse();
-      std::vector<int> keep;
-      for (int k : use) {
-        if (reprojects(pairs[k], *model)) keep.push_back(k);
-      }
-      use.swap(keep);
-    }
+    use.swap(keep);
   }
   *loop_from_current = *model;
+  // The loop's matches: the resection's inliers (fused into the current keyframe).
   for (auto& m : *matches) m = MapPointId();
-  for (int k : use) (*matches)[pairs[k].kf_index] = pairs[k].loop;
+  for (std::size_t o = 0; o < observations.size(); ++o) {
+    if (resection->inlier[o]) (*matches)[observed_keypoint[o]] = loop_of[observed_keypoint[o]];
+  }
   *inliers = static_cast<int>(use.size());
   if (*inliers < options_.min_total_inliers) {
     *why = "guided_inliers";

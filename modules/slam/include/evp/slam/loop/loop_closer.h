@@ -7,14 +7,17 @@
 /// The transform is SE(3) with the scale fixed to 1 when the map is metric (telemetry: scale set
 /// at initialisation and kept by the height corrections of WorldAligner), and Sim(3) when it is
 /// not (`scale: auto`): then the loop also measures the scale drift, and the essential graph is
-/// a Sim(3) graph (ORB-SLAM2's monocular loop closing). It is ORB-SLAM's Sim3Solver +
-/// SearchBySim3 + OptimizeSim3 in this form: 3D-3D pairs of map
-/// points matched by BoW between the two keyframes, RANSAC over minimal sets of 3 with Umeyama
-/// and ORB-SLAM's reprojection test in both keyframes, a guided projection search
-/// of the loop keyframe's local map, and a refit on every pair that reprojects. (A first version
-/// took the pose of the current keyframe by PnP against the loop points alone; with the small,
-/// one-sided overlap of two downward views it fell into the tilt/shift ambiguity of a planar
-/// patch and moved the keyframe 0.5 m the wrong way; the 3D-3D fit does not.)
+/// a Sim(3) graph (ORB-SLAM2's monocular loop closing). The transform, as ORB-SLAM's
+/// Sim3Solver + SearchBySim3 + SearchByProjection: 3D-3D pairs of map points matched by BoW
+/// between the two keyframes, RANSAC over minimal sets of 3 with Umeyama and ORB-SLAM's
+/// reprojection test in both keyframes, a guided projection search of the loop keyframe's local
+/// map, a refit on every pair that reprojects, and then a resection of the current keyframe over
+/// every loop point it matched, with the scale from depth ratios (loop_resection.h; in place of
+/// ORB-SLAM's OptimizeSim3, whose reprojection-only scale is ill-conditioned between two views
+/// from nearly the same place). On the loop test flight the 3D-3D fit alone moved the current
+/// keyframe 0.61 m without telemetry (0.24 m with), several times the drift; the resection moves
+/// it 0.15 m (0.12 m). It starts from the 3D-3D fit: a resection from the loop keyframe's pose
+/// and its points alone once fell into the tilt/shift ambiguity of a planar patch.
 ///
 /// Known limitation: over periodic ground (crop rows, 0.75 m period) the fit can lock onto a
 /// solution shifted by one period (seen once: a 0.86 m correction that doubled the ATE), which is
@@ -33,6 +36,7 @@
 #include "evp/common/options.h"
 #include "evp/slam/data/map.h"
 #include "evp/slam/match/matcher_options.h"
+#include "evp/slam/loop/loop_resection.h"
 #include "evp/slam/optimize/pose_graph.h"
 #include "evp/slam/solve/sim3.h"
 #include "evp/slam/place/keyframe_database.h"
@@ -68,6 +72,7 @@ struct LoopOptions {
   /// The loop transform's scale: "auto" = Sim(3) when the map is not metric (no telemetry),
   /// SE(3) when it is; "fixed" = always SE(3); "estimated" = always Sim(3).
   std::string scale = "auto";
+  LoopResectionOptions resection;  ///< the transform's refinement (loop_resection.h)
   PoseGraphOptions pose_graph;  ///< its estimate_scale is set per loop from `scale`
 
   template <class V>
@@ -88,6 +93,7 @@ struct LoopOptions {
     v("max_correction_m", max_correction_m, "m");
     v("max_correction_path_fraction", max_correction_path_fraction, "fraction");
     v("scale", scale, "auto|fixed|estimated");
+    v("resection", resection, "");
     v("pose_graph", pose_graph, "");
   }
   void Check() const {
@@ -107,6 +113,7 @@ struct LoopOptions {
                      "loop.max_correction_m and max_correction_path_fraction >= 0");
     EVP_CONFIG_CHECK(scale == "auto" || scale == "fixed" || scale == "estimated",
                      "loop.scale must be auto, fixed or estimated");
+    resection.Check();
     pose_graph.Check();
   }
 };
