@@ -10,17 +10,11 @@
 #include <cmath>
 #include <random>
 
+#include "evp/slam/loop/sim3_poses.h"
 #include "support/synthetic_scene.h"
 
 namespace evp::slam {
 namespace {
-
-Sim3 SimOf(const Eigen::Isometry3d& rigid) {
-  Sim3 s;
-  s.rotation = rigid.rotation();
-  s.translation = rigid.translation();
-  return s;
-}
 
 struct LoopScene {
   PinholeIntrinsics k;
@@ -45,9 +39,7 @@ LoopScene Make(const Sim3& drift, uint32_t seed) {
   // x_cam (loop units) = scale * x_cam (current units): cam_from_current is rigid.
   Sim3 shrink;
   shrink.scale = 1.0 / drift.scale;
-  const Sim3 c = shrink * SimOf(s.cam_from_loop) * drift;
-  s.cam_from_current.linear() = c.rotation;
-  s.cam_from_current.translation() = c.translation;
+  s.cam_from_current = RigidOf(shrink * ToSim3(s.cam_from_loop) * drift);
   const auto ground = test::VolumePoints(600, {-12, -10, -0.3}, {14, 14, 0.0}, rng);
   const Sim3 current_from_loop = drift.Inverse();
   for (const auto& o : test::ProjectPoints(cam, s.cam_from_loop, ground, 0.7, 0.1, rng)) {

@@ -8,6 +8,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "evp/slam/loop/sim3_poses.h"
 #include "evp/slam/match/bow_matcher.h"
 #include "evp/slam/match/fuse_search.h"
 #include "evp/slam/match/projection_matcher.h"
@@ -15,34 +16,6 @@
 #include "evp/slam/solve/sim3.h"
 
 namespace evp::slam {
-namespace {
-
-/// A keyframe's rigid cam_from_world after the world moves by `new_from_old`: the centre moves
-/// with the similarity, the orientation with its rotation (lengths scale, the camera does not).
-Eigen::Isometry3d MoveRigid(const Eigen::Isometry3d& cam_from_world, const Sim3& new_from_old) {
-  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
-  out.linear() = cam_from_world.linear() * new_from_old.rotation.transpose();
-  out.translation() = -(out.linear() * (new_from_old * cam_from_world.inverse().translation()));
-  return Orthonormalized(out);
-}
-
-/// The rigid pose [R | t] seen at scale `scale` (x_cam = scale * (R x + t)) as a similarity.
-Sim3 ToSim3(const Eigen::Isometry3d& cam_from_world, double scale) {
-  Sim3 s;
-  s.scale = scale;
-  s.rotation = cam_from_world.linear();
-  s.translation = scale * cam_from_world.translation();
-  return s;
-}
-
-Eigen::Isometry3d RigidOf(const Sim3& s) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = s.rotation;
-  p.translation() = s.translation / s.scale;
-  return Orthonormalized(p);
-}
-
-}  // namespace
 
 void LoopCloser::Reset() {
   groups_.clear();

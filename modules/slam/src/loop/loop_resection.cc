@@ -3,17 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "evp/slam/loop/sim3_poses.h"
+
 namespace evp::slam {
-namespace {
-
-Sim3 SimOf(const Eigen::Isometry3d& rigid) {
-  Sim3 s;
-  s.rotation = rigid.rotation();
-  s.translation = rigid.translation();
-  return s;
-}
-
-}  // namespace
 
 std::optional<LoopResection> ResectLoop(const LoopResectionOptions& options,
                                         const PinholeIntrinsics& intrinsics,
@@ -26,10 +18,7 @@ std::optional<LoopResection> ResectLoop(const LoopResectionOptions& options,
     return std::nullopt;
   }
   // The initial pose in the loop map: the camera moved rigidly with the similarity.
-  const Sim3 cam_from_loop0 = SimOf(cam_from_current) * initial.Inverse();
-  Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
-  start.linear() = cam_from_loop0.rotation;
-  start.translation() = cam_from_loop0.translation / cam_from_loop0.scale;
+  const Eigen::Isometry3d start = MoveRigid(cam_from_current, initial);
   std::vector<PoseObservation> obs;
   obs.reserve(observations.size());
   for (const auto& o : observations) obs.push_back(o.loop);
@@ -57,7 +46,7 @@ std::optional<LoopResection> ResectLoop(const LoopResectionOptions& options,
     std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
     scaling.scale = ratios[ratios.size() / 2];
   }
-  out.loop_from_current = SimOf(out.cam_from_loop).Inverse() * scaling * SimOf(cam_from_current);
+  out.loop_from_current = ToSim3(out.cam_from_loop).Inverse() * scaling * ToSim3(cam_from_current);
   return out;
 }
 
